@@ -1,0 +1,142 @@
+"""Compiled geometry of a tissue: junction vectors and lengths, cell areas, perimeters, centres,
+side counts and (only when asked) the gyration-tensor director and elongation.
+
+Owns the ``Geometry`` scratch arrays; reads positions and topology, never changes them.
+The director is stored as the unit nematic ``(cos 2psi, sin 2psi)`` of the largest gyration
+eigenvector, or ``(0, 0)`` for a cell whose two eigenvalues are equal
+(``g1 - g2 <= 1e-12 (g1 + g2)``, MODEL.md): such a cell adds nothing to any target tension.
+"""
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from .parameters import BAD_CELL, BAD_EDGE, OK
+
+GEOMETRY_FIELDS = (
+    "edge", "length", "area", "perimeter", "centre", "sides", "director", "elongation", "diag",
+)
+Geometry = namedtuple("Geometry", GEOMETRY_FIELDS)
+Geometry.__doc__ = """Per-junction ``edge`` (nj, 2) (vector of half-edge 2j) and ``length``;
+per-cell ``area``, ``perimeter``, ``centre`` (mean of the vertices, not wrapped), ``sides``,
+``director`` (nc, 2) and ``elongation`` kappa; ``diag`` = [status, offending index]."""
+
+ISOTROPY_TOLERANCE = 1e-12
+
+
+def allocate_geometry(nj: int, nc: int) -> Geometry:
+    return Geometry(
+        edge=np.zeros((nj, 2)), length=np.zeros(nj), area=np.zeros(nc), perimeter=np.zeros(nc),
+        centre=np.zeros((nc, 2)), sides=np.zeros(nc, np.int64), director=np.zeros((nc, 2)),
+        elongation=np.zeros(nc), diag=np.zeros(2, np.int64),
+    )
+
+
+@njit(cache=True)
+def junction_geometry(tissue, pos, geom, max_edge):
+    """Edge vectors and lengths; returns BAD_EDGE at the first non-finite or over-long edge."""
+    lx = tissue.box[0]
+    ly = tissue.box[1]
+    status = OK
+    for j in range(tissue.junction_alive.shape[0]):
+        if tissue.junction_alive[j] == 0:
+            continue
+        h = 2 * j
+        a = tissue.he_origin[h]
+        b = tissue.he_origin[h + 1]
+        ex = pos[b, 0] + tissue.he_shift[h, 0] * lx - pos[a, 0]
+        ey = pos[b, 1] + tissue.he_shift[h, 1] * ly - pos[a, 1]
+        length = np.sqrt(ex * ex + ey * ey)
+        geom.edge[j, 0] = ex
+        geom.edge[j, 1] = ey
+        geom.length[j] = length
+        if not length < max_edge and status == OK:
+            status = BAD_EDGE
+            geom.diag[1] = j
+    return status
+
+
+@njit(cache=True)
+def cell_geometry(tissue, pos, geom, with_shape):
+    """Areas, perimeters, centres, sides; directors and elongation if ``with_shape``.
+
+    Walks each cell from its first half-edge, so positions are unwrapped around the cell.
+    Returns BAD_CELL at the first cell whose area is not a positive finite number.
+    """
+    status = OK
+    for c in range(tissue.cell_he.shape[0]):
+        h0 = tissue.cell_he[c]
+        h = h0
+        ux = 0.0
+        uy = 0.0
+        area2 = 0.0
+        perimeter = 0.0
+        sx = 0.0
+        sy = 0.0
+        sxx = 0.0
+        sxy = 0.0
+        syy = 0.0
+        n = 0
+        while True:
+            j = h >> 1
+            if h & 1:
+                ex = -geom.edge[j, 0]
+                ey = -geom.edge[j, 1]
+            else:
+                ex = geom.edge[j, 0]
+                ey = geom.edge[j, 1]
+            sx += ux
+            sy += uy
+            if with_shape:
+                sxx += ux * ux
+                sxy += ux * uy
+                syy += uy * uy
+            area2 += ux * ey - uy * ex
+            perimeter += geom.length[j]
+            ux += ex
+            uy += ey
+            n += 1
+            h = tissue.he_next[h]
+            if h == h0:
+                break
+        area = 0.5 * area2
+        geom.area[c] = area
+        geom.perimeter[c] = perimeter
+        geom.sides[c] = n
+        mx = sx / n
+        my = sy / n
+        v0 = tissue.he_origin[h0]
+        geom.centre[c, 0] = pos[v0, 0] + mx
+        geom.centre[c, 1] = pos[v0, 1] + my
+        if with_shape:
+            gxx = sxx / n - mx * mx
+            gxy = sxy / n - mx * my
+            gyy = syy / n - my * my
+            dxx = gxx - gyy
+            spread = np.sqrt(dxx * dxx + 4.0 * gxy * gxy)  # g1 - g2
+            trace = gxx + gyy  # g1 + g2
+            if spread <= ISOTROPY_TOLERANCE * trace or spread == 0.0:
+                geom.director[c, 0] = 0.0
+                geom.director[c, 1] = 0.0
+                geom.elongation[c] = 0.0
+            else:
+                geom.director[c, 0] = dxx / spread
+                geom.director[c, 1] = 2.0 * gxy / spread
+                geom.elongation[c] = spread / trace
+        if not area > 0.0 and status == OK:
+            status = BAD_CELL
+            geom.diag[1] = c
+    return status
+
+
+@njit(cache=True)
+def compute_geometry(tissue, pos, geom, max_edge, with_shape):
+    """Both passes; the first failure is recorded in ``geom.diag`` and returned."""
+    geom.diag[0] = OK
+    status = junction_geometry(tissue, pos, geom, max_edge)
+    if status != OK:
+        geom.diag[0] = status
+        return status
+    status = cell_geometry(tissue, pos, geom, with_shape)
+    geom.diag[0] = status
+    return status

@@ -1,0 +1,91 @@
+"""Checkpoints: every array of a simulation in one ``.npz`` file, written atomically.
+
+A checkpoint holds a format tag and version, the scene as JSON, every ``Tissue`` array, the T1
+history and a SHA-256 of all of it. Loading checks all of these and raises ``CheckpointError``
+rather than return a half-loaded state. Arrays are stored as raw bytes, so a resumed run is
+bit-identical to one that never stopped.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from .mesh.halfedge import TISSUE_FIELDS, Tissue
+from .scene import Scene
+
+FORMAT = "vertex_env-checkpoint"
+VERSION = 1
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file is truncated, corrupted, of another version, or not a checkpoint."""
+
+
+def _digest(arrays: dict) -> str:
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(name.encode())
+        h.update(str(a.dtype).encode())
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def save_checkpoint(sim, path) -> Path:
+    path = Path(path)
+    if path.suffix != ".npz":
+        path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
+    arrays = {f"tissue/{name}": getattr(sim._tissue, name) for name in TISSUE_FIELDS}
+    arrays["events"] = sim.topology_events
+    meta = {"format": FORMAT, "version": VERSION, "scene": sim.scene.to_dict()}
+    arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+    arrays["checksum"] = np.frombuffer(_digest(arrays).encode(), dtype=np.uint8)
+    tmp = path.with_name(path.name + ".tmp")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(tmp, "wb") as f:
+        np.savez(f, **arrays)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+    return path
+
+
+def load_checkpoint(cls, path):
+    path = Path(path)
+    if not path.exists():
+        raise CheckpointError(f"{path}: no such checkpoint")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {name: data[name] for name in data.files}
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as exc:
+        raise CheckpointError(f"{path}: not a readable checkpoint (truncated or corrupted): {exc}") from exc
+    if "meta" not in arrays or "checksum" not in arrays:
+        raise CheckpointError(f"{path}: not a vertex_env checkpoint (no metadata)")
+    try:
+        meta = json.loads(arrays["meta"].tobytes().decode())
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise CheckpointError(f"{path}: corrupted metadata") from exc
+    if meta.get("format") != FORMAT:
+        raise CheckpointError(f"{path}: not a vertex_env checkpoint (format {meta.get('format')!r})")
+    if meta.get("version") != VERSION:
+        raise CheckpointError(f"{path}: checkpoint version {meta.get('version')} but this "
+                              f"vertex_env reads version {VERSION}")
+    stored = arrays.pop("checksum").tobytes().decode(errors="replace")
+    if _digest(arrays) != stored:
+        raise CheckpointError(f"{path}: checksum mismatch: the file is corrupted")
+    missing = [n for n in TISSUE_FIELDS if f"tissue/{n}" not in arrays]
+    if missing:
+        raise CheckpointError(f"{path}: missing arrays {missing}")
+    scene = Scene.from_dict(meta["scene"])
+    tissue = Tissue(*(np.array(arrays[f"tissue/{n}"]) for n in TISSUE_FIELDS))
+    sim = cls.__new__(cls)
+    sim._attach(scene, tissue, fresh=False)
+    if len(arrays["events"]):
+        sim._events = [np.array(arrays["events"])]
+    return sim

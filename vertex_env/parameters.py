@@ -1,0 +1,25 @@
+"""Layout of the float parameter vector and the effect bit-mask the compiled kernels read.
+
+A scene is turned into one ``params`` float64 array and one ``flags`` integer; kernels index
+them with these constants (numba freezes module-level integers at compile time).
+"""
+# indices into params
+DT, K_P, P0, TAU, L0, HOLD, L_NEW, MAX_EDGE, TOLERANCE = range(9)
+N_PARAMS = 9
+
+# status codes returned by the step loop
+OK = 0
+BAD_EDGE = 1       # an edge length is NaN/inf or longer than half the box
+BAD_CELL = 2       # a cell area is NaN/inf or not positive (inverted cell)
+BAD_TENSION = 3    # a junction tension is NaN/inf
+LOG_FULL = 4       # the T1 log is nearly full; the caller drains it and goes on
+BAD_TOPOLOGY = 5   # a T1 operation found a configuration it cannot handle
+
+STATUS_TEXT = {
+    OK: "ok",
+    BAD_EDGE: "an edge length became non-finite or longer than half the box",
+    BAD_CELL: "a cell area became non-finite or non-positive (the cell inverted)",
+    BAD_TENSION: "a junction tension became non-finite",
+    LOG_FULL: "the T1 event log is full",
+    BAD_TOPOLOGY: "a T1 transition met a configuration it cannot resolve",
+}

@@ -1,0 +1,153 @@
+"""The scene: one validated, declarative description of a run.
+
+A scene names the tissue, the physical parameters, the effects in play and the numerics; the
+compiled core runs exactly what it names. Defaults are the paper's (Rozman, Sknepnek, Yeomans,
+PRL 2023): k_p = 0.02, tau = 1, dt = 0.01, l0 = 0.01, hold 0.03, l' = 0.001, 32 x 32 cells.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .effects import PAPER_EFFECTS, REGISTRY, flags_for
+from .integrators import INTEGRATORS
+from .mesh.build import HEX_SIDE
+from . import parameters as P
+
+DTYPES = ("float64",)
+
+
+class SceneError(ValueError):
+    """A scene field is out of its allowed range; the message names the field."""
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Every physical and numerical parameter of a run (lengths in sqrt(A0), times in eta/(K_A A0)).
+
+    Attributes:
+        nx, ny: cells of the hexagonal lattice along x and y (ny even, both >= 4).
+        p0: target shape index. k_p: perimeter modulus. zeta: activity of every cell
+            (the shape-tension coupling constant; negative favours tension along the director).
+        tau: relaxation time of the junction tensions.
+        dt: time step. l0: T1 length threshold. hold: lifetime of a four-fold vertex.
+        l_new: length of the junction a T1 creates.
+        perturbation: maximal random displacement of the initial lattice vertices.
+        seed: seed of the initial perturbation.
+        effects: the physical effects in play (see ``vertex_env.effects.REGISTRY``).
+        integrator: time scheme. tolerance: error target of adaptive schemes. dtype: precision.
+    """
+
+    nx: int = 32
+    ny: int = 32
+    p0: float = 3.2
+    k_p: float = 0.02
+    zeta: float = -0.18
+    tau: float = 1.0
+    dt: float = 0.01
+    l0: float = 0.01
+    hold: float = 0.03
+    l_new: float = 0.001
+    perturbation: float = 0.1
+    seed: int = 0
+    effects: tuple = field(default=PAPER_EFFECTS)
+    integrator: str = "euler"
+    tolerance: float = 1e-6
+    dtype: str = "float64"
+
+    def __post_init__(self):
+        object.__setattr__(self, "effects", tuple(self.effects))
+        for name in ("nx", "ny", "seed"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise SceneError(f"{name} must be an integer, got {value!r}")
+            object.__setattr__(self, name, int(value))
+        for name in ("nx", "ny"):
+            if getattr(self, name) < 4:
+                raise SceneError(f"{name} must be at least 4 (the box must hold 4 cells across), "
+                                 f"got {getattr(self, name)}")
+        if self.ny % 2:
+            raise SceneError(f"ny must be even for a periodic hexagonal lattice, got {self.ny}")
+        if self.seed < 0:
+            raise SceneError(f"seed must be >= 0, got {self.seed}")
+        floats = ("p0", "k_p", "zeta", "tau", "dt", "l0", "hold", "l_new", "perturbation",
+                  "tolerance")
+        for name in floats:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+                raise SceneError(f"{name} must be a number, got {value!r}")
+            if not math.isfinite(value):
+                raise SceneError(f"{name} must be finite, got {value}")
+            object.__setattr__(self, name, float(value))
+        positive = {"p0": "> 0", "tau": "> 0", "dt": "> 0", "l0": "> 0", "l_new": "> 0",
+                    "tolerance": "> 0"}
+        for name, rule in positive.items():
+            if not getattr(self, name) > 0:
+                raise SceneError(f"{name} must be {rule}, got {getattr(self, name)}")
+        if self.k_p < 0:
+            raise SceneError(f"k_p must be >= 0, got {self.k_p}")
+        if self.hold < 0:
+            raise SceneError(f"hold must be >= 0, got {self.hold}")
+        if not 0 <= self.perturbation <= 0.4 * HEX_SIDE:
+            raise SceneError(f"perturbation must be in [0, {0.4 * HEX_SIDE:.3f}] (0.4 hexagon "
+                             f"sides) so the initial cells stay convex, got {self.perturbation}")
+        unknown = [e for e in self.effects if e not in REGISTRY]
+        if unknown:
+            raise SceneError(f"effects: unknown {unknown}; known are {sorted(REGISTRY)}")
+        if len(set(self.effects)) != len(self.effects):
+            raise SceneError(f"effects: listed twice in {self.effects}")
+        if "area" not in self.effects:
+            raise SceneError("effects must include 'area': without area elasticity nothing "
+                             "keeps cells from collapsing")
+        if self.integrator not in INTEGRATORS:
+            raise SceneError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
+        if self.dtype not in DTYPES:
+            raise SceneError(f"dtype must be one of {DTYPES}, got {self.dtype!r}")
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def n_cells(self) -> int:
+        return self.nx * self.ny
+
+    @property
+    def box(self) -> np.ndarray:
+        return np.array([self.nx * math.sqrt(3.0) * HEX_SIDE, self.ny * 1.5 * HEX_SIDE])
+
+    @property
+    def flags(self) -> int:
+        return flags_for(self.effects)
+
+    def has(self, effect: str) -> bool:
+        return effect in self.effects
+
+    def kernel_params(self, box) -> np.ndarray:
+        params = np.zeros(P.N_PARAMS)
+        params[P.DT] = self.dt
+        params[P.K_P] = self.k_p
+        params[P.P0] = self.p0
+        params[P.TAU] = self.tau
+        params[P.L0] = self.l0
+        params[P.HOLD] = self.hold
+        params[P.L_NEW] = self.l_new
+        params[P.MAX_EDGE] = 0.5 * float(np.min(box))
+        params[P.TOLERANCE] = self.tolerance
+        return params
+
+    def replace(self, **changes) -> "Scene":
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["effects"] = list(self.effects)
+        return d
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Scene":
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - names
+        if unknown:
+            raise SceneError(f"unknown scene fields {sorted(unknown)}")
+        return cls(**data)

@@ -1,0 +1,354 @@
+"""``Simulation``: the state of one tissue and the Python face of the compiled step loop.
+
+Holds the arrays (``mesh.halfedge.Tissue``), the geometry and work buffers, and the scene.
+Advances in compiled chunks, drains the T1 log between chunks, raises
+``NumericalInstabilityError`` (with the last good state kept) when a step would break the tissue.
+"""
+from __future__ import annotations
+
+from collections import namedtuple
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from . import parameters as P
+from .effects import REGISTRY, T1
+from .geometry import allocate_geometry
+from .mesh.build import from_polygons, hexagonal_lattice
+from .mesh.check import check_tissue
+from .mesh.halfedge import (COUNTER_EVENTS, COUNTER_HOLDS, COUNTER_STEP, EVENT_COLUMNS,
+                            EVENT_MERGE, Tissue, copy_tissue, vertex_degree, wrap_vertices)
+from .scene import Scene
+from .stepper import advance, allocate_work, state_rates
+from .effects.compose import energies
+
+Energy = namedtuple("Energy", ["passive", "line_tension", "total"])
+Energy.__doc__ = "e_VM, sum_j gamma_j l_j, and their sum (the paper's Fig. 1c energy)."
+
+T1_DTYPE = np.dtype([("time", "f8"), ("vertex", "i8"), ("cells_lost", "i8", (2,)),
+                     ("cells_gained", "i8", (2,)), ("junction", "i8")])
+
+
+class NumericalInstabilityError(RuntimeError):
+    """A step would have broken the tissue; the simulation holds the last good state.
+
+    Attributes: ``time``, ``step``, ``reason``, ``cells`` (the cells involved), ``junctions``.
+    """
+
+    def __init__(self, message, *, time, step, reason, cells=(), junctions=()):
+        super().__init__(message)
+        self.time = time
+        self.step = step
+        self.reason = reason
+        self.cells = tuple(int(c) for c in cells)
+        self.junctions = tuple(int(j) for j in junctions)
+
+
+@njit(cache=True)
+def _cell_table(tissue):
+    """CCW vertex indices of every cell, flattened, with offsets."""
+    nc = tissue.cell_he.shape[0]
+    offsets = np.zeros(nc + 1, np.int64)
+    flat = np.zeros(tissue.he_origin.shape[0], np.int64)
+    k = 0
+    for c in range(nc):
+        h0 = tissue.cell_he[c]
+        h = h0
+        while True:
+            flat[k] = tissue.he_origin[h]
+            k += 1
+            h = tissue.he_next[h]
+            if h == h0:
+                break
+        offsets[c + 1] = k
+    return offsets, flat[:k]
+
+
+class Simulation:
+    """A vertex-model tissue advancing in time under a ``Scene``.
+
+    ``Simulation(scene)`` starts from the perturbed hexagonal lattice of the paper (seeded by
+    ``scene.seed``); ``Simulation.from_cells`` from any valid tiling; ``Simulation.load`` from a
+    checkpoint. Vertex and junction indices are slots: a T1 merge frees one of each until its
+    resolution, so ``vertex_alive`` / ``junction_alive`` say which slots are in use.
+    """
+
+    chunk_steps = 4096  # steps per compiled call; the result does not depend on it
+
+    def __init__(self, scene: Scene | None = None):
+        scene = Scene() if scene is None else scene
+        if not isinstance(scene, Scene):
+            raise TypeError(f"scene must be a vertex_env.Scene, got {type(scene).__name__}")
+        vertices, cells, box = hexagonal_lattice(scene.nx, scene.ny)
+        rng = np.random.default_rng(scene.seed)
+        radius = rng.uniform(0.0, scene.perturbation, len(vertices))
+        angle = rng.uniform(0.0, 2.0 * np.pi, len(vertices))
+        tissue = from_polygons(vertices, cells, box)
+        tissue.pos[:, 0] += radius * np.cos(angle)
+        tissue.pos[:, 1] += radius * np.sin(angle)
+        wrap_vertices(tissue)
+        self._attach(scene, tissue, fresh=True)
+
+    @classmethod
+    def from_cells(cls, vertices, cells, box, scene: Scene | None = None) -> "Simulation":
+        """Start from any tiling of the periodic box (cells counter-clockwise, vertex degree 3 or 4).
+
+        Raises ``mesh.InvalidTilingError`` naming the faulty cell or vertex.
+        """
+        scene = Scene() if scene is None else scene
+        tissue = from_polygons(vertices, cells, box)
+        sim = cls.__new__(cls)
+        sim._attach(scene, tissue, fresh=True)
+        return sim
+
+    # ------------------------------------------------------------------ set-up
+    def _attach(self, scene: Scene, tissue: Tissue, fresh: bool):
+        from .mesh.build import InvalidTilingError
+
+        self.scene = scene
+        self._tissue = tissue
+        nv, nj, nc = len(tissue.pos), len(tissue.junction_alive), len(tissue.cell_he)
+        self._geom = allocate_geometry(nj, nc)
+        self._work = allocate_work(nv, nj)
+        self._params = scene.kernel_params(tissue.box)
+        self._flags = scene.flags
+        self._events = []  # drained chunks of the T1 log
+        if fresh:
+            tissue.zeta[:] = scene.zeta
+            status = self._geometry()
+            if status != P.OK:
+                raise InvalidTilingError(self._status_message(status, "the tiling given"))
+            box_area = float(tissue.box[0] * tissue.box[1])
+            total = float(self._geom.area.sum())
+            if abs(total - box_area) > 1e-9 * box_area:
+                raise InvalidTilingError(
+                    f"the cells cover an area of {total:.10g} but the box is {box_area:.10g}: "
+                    "cells overlap or leave gaps")
+            tissue.prev_length[:] = np.where(tissue.junction_alive == 1, self._geom.length, 0.0)
+            for v in range(nv):
+                if tissue.vertex_he[v] >= 0 and vertex_degree(tissue, v) == 4:
+                    tissue.hold_release[v] = tissue.clock[0] + scene.hold
+                    tissue.hold_he[v] = -1
+                    tissue.holds[tissue.counters[COUNTER_HOLDS]] = v
+                    tissue.counters[COUNTER_HOLDS] += 1
+
+    def _geometry(self, with_shape=True) -> int:
+        from .geometry import compute_geometry
+
+        return compute_geometry(self._tissue, self._tissue.pos, self._geom,
+                                self._params[P.MAX_EDGE], with_shape)
+
+    # ------------------------------------------------------------------ running
+    @property
+    def t(self) -> float:
+        return float(self._tissue.clock[0])
+
+    @property
+    def steps(self) -> int:
+        return int(self._tissue.counters[COUNTER_STEP])
+
+    def run(self, duration: float, progress: bool = False) -> "Simulation":
+        """Advance simulated time by ``duration`` (a whole number of time steps)."""
+        duration = float(duration)
+        if not np.isfinite(duration) or duration < 0:
+            raise ValueError(f"duration must be a finite number >= 0, got {duration}")
+        n = int(round(duration / self.scene.dt))
+        if abs(n * self.scene.dt - duration) > 1e-9 * max(1.0, duration):
+            raise ValueError(f"duration {duration} is not a whole number of steps of dt = "
+                             f"{self.scene.dt}")
+        return self.step(n, progress=progress)
+
+    def step(self, n: int = 1, progress: bool = False) -> "Simulation":
+        """Advance ``n`` time steps."""
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise ValueError(f"n must be a whole number >= 0, got {n!r}")
+        bar = None
+        if progress:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=int(n), unit="step", desc="vertex_env", leave=False)
+        left = int(n)
+        try:
+            while left > 0:
+                status, done = advance(self._tissue, self._geom, self._work, self._params,
+                                       self._flags, min(left, self.chunk_steps))
+                self._drain_events()
+                left -= done
+                if bar is not None:
+                    bar.update(done)
+                if status not in (P.OK, P.LOG_FULL):
+                    raise self._instability(status)
+        finally:
+            if bar is not None:
+                bar.close()
+        return self
+
+    def _drain_events(self):
+        count = int(self._tissue.counters[COUNTER_EVENTS])
+        if count:
+            self._events.append(self._tissue.events[:count].copy())
+            self._tissue.counters[COUNTER_EVENTS] = 0
+
+    def _status_message(self, status, where):
+        index = int(self._geom.diag[1])
+        detail = {
+            P.BAD_EDGE: f"junction {index}",
+            P.BAD_CELL: f"cell {index}",
+            P.BAD_TENSION: f"junction {index}",
+        }.get(status, "")
+        return f"{where}: {P.STATUS_TEXT.get(status, status)} ({detail})"
+
+    def _instability(self, status):
+        index = int(self._geom.diag[1])
+        cells, junctions = (), ()
+        if status == P.BAD_CELL:
+            cells = (index,)
+        elif status in (P.BAD_EDGE, P.BAD_TENSION):
+            junctions = (index,)
+            cells = (int(self._tissue.he_cell[2 * index]), int(self._tissue.he_cell[2 * index + 1]))
+        remedy = ("use a smaller dt" if status != P.BAD_TOPOLOGY else
+                  "report this tiling: the T1 rule met a configuration it cannot resolve")
+        msg = (f"step {self.steps} (t = {self.t:.6g}): {P.STATUS_TEXT.get(status, status)}; "
+               f"cells {list(cells)}, junctions {list(junctions)}. The simulation keeps the last "
+               f"good state (t = {self.t:.6g}); save() it to inspect. Remedy: {remedy} "
+               f"(dt = {self.scene.dt}).")
+        return NumericalInstabilityError(msg, time=self.t, step=self.steps, reason=P.STATUS_TEXT.get(status),
+                                         cells=cells, junctions=junctions)
+
+    # ------------------------------------------------------------------ state
+    @property
+    def box(self) -> np.ndarray:
+        return self._tissue.box.copy()
+
+    @property
+    def vertex_alive(self) -> np.ndarray:
+        return self._tissue.vertex_he >= 0
+
+    @property
+    def junction_alive(self) -> np.ndarray:
+        return self._tissue.junction_alive.astype(bool)
+
+    @property
+    def vertices(self) -> np.ndarray:
+        """(nv, 2) vertex positions wrapped into the box (free slots keep their last position)."""
+        pos = self._tissue.pos
+        return pos - np.floor(pos / self._tissue.box) * self._tissue.box
+
+    def cells(self) -> list:
+        """One counter-clockwise array of vertex indices per cell."""
+        offsets, flat = _cell_table(self._tissue)
+        return [flat[offsets[c]: offsets[c + 1]] for c in range(len(offsets) - 1)]
+
+    def junctions(self) -> np.ndarray:
+        """(nj, 2) vertex indices of each junction slot (-1 for free slots)."""
+        return self._tissue.he_origin.reshape(-1, 2).copy()
+
+    def junction_cells(self) -> np.ndarray:
+        """(nj, 2) the two cells each junction separates (-1 for free slots)."""
+        return self._tissue.he_cell.reshape(-1, 2).copy()
+
+    @property
+    def tensions(self) -> np.ndarray:
+        """Active tension gamma_j per junction slot (0 for free slots)."""
+        return self._tissue.tension.copy()
+
+    @property
+    def zeta(self) -> np.ndarray:
+        return self._tissue.zeta.copy()
+
+    def set_zeta(self, value) -> None:
+        """Set the activity: one number for every cell, or one per cell."""
+        nc = len(self._tissue.zeta)
+        arr = np.asarray(value, dtype=np.float64)
+        if arr.ndim == 0:
+            arr = np.full(nc, float(arr))
+        if arr.shape != (nc,):
+            raise ValueError(f"zeta must be a number or an array of shape ({nc},), got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError("zeta must be finite everywhere")
+        self._tissue.zeta[:] = arr
+
+    def geometry(self):
+        """Fresh geometry (areas, perimeters, centres, directors) of the current state."""
+        self._geometry(with_shape=True)
+        return self._geom
+
+    def forces(self) -> np.ndarray:
+        """(nv, 2) total force on each vertex (= velocity) at the current state and tensions."""
+        status = state_rates(self._tissue, self._geom, self._work, self._params, self._flags)
+        if status != P.OK:
+            raise self._instability(status)
+        return self._work.force.copy()
+
+    def tension_rates(self) -> np.ndarray:
+        state_rates(self._tissue, self._geom, self._work, self._params, self._flags)
+        return self._work.tension_rate.copy()
+
+    def energy(self) -> Energy:
+        """e_VM = sum (a-1)^2 + k_p (p-p0)^2, the line-tension sum, and their total."""
+        self._geometry(with_shape=False)
+        passive, line = energies(self._tissue, self._geom, self._params, self._flags,
+                                 self._tissue.tension)
+        return Energy(passive, line, passive + line)
+
+    @property
+    def topology_events(self) -> np.ndarray:
+        """Every merge and resolution so far, as rows of ``mesh.halfedge.EVENT_COLUMNS``."""
+        self._drain_events()
+        if not self._events:
+            return np.zeros((0, len(EVENT_COLUMNS)))
+        return np.concatenate(self._events)
+
+    @property
+    def t1_events(self) -> np.ndarray:
+        """One record per T1 (at its merge): time, vertex, cells_lost, cells_gained, junction."""
+        ev = self.topology_events
+        ev = ev[ev[:, 1] == EVENT_MERGE]
+        out = np.zeros(len(ev), T1_DTYPE)
+        out["time"] = ev[:, 0]
+        out["vertex"] = ev[:, 2]
+        out["cells_lost"] = ev[:, 3:5]
+        out["cells_gained"] = ev[:, 5:7]
+        out["junction"] = ev[:, 7]
+        return out
+
+    @property
+    def effect_calls(self) -> dict:
+        """How many times each effect was evaluated (shows that disabled effects cost nothing)."""
+        from .effects import (CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSION,
+                              CALL_T1_SCAN)
+
+        c = self._work.calls
+        return {"area": int(c[CALL_AREA]), "perimeter": int(c[CALL_PERIMETER]),
+                "shape_tension": int(c[CALL_SHAPE_TENSION]), "t1": int(c[CALL_T1_SCAN]),
+                "directors": int(c[CALL_DIRECTORS])}
+
+    def check(self) -> None:
+        """Raise ``mesh.TopologyError`` on any broken invariant of the current state."""
+        status = self._geometry(with_shape=False)
+        check_tissue(self._tissue, self._geom.area)
+        if status != P.OK:
+            from .mesh.check import TopologyError
+
+            raise TopologyError(self._status_message(status, "geometry"))
+
+    def copy(self) -> "Simulation":
+        sim = Simulation.__new__(Simulation)
+        sim._attach(self.scene, copy_tissue(self._tissue), fresh=False)
+        sim._events = [e.copy() for e in self._events]
+        sim._work.calls[:] = 0
+        return sim
+
+    # ------------------------------------------------------------------ checkpoints
+    def save(self, path) -> Path:
+        """Write a checkpoint from which ``load`` resumes bit for bit."""
+        from .io import save_checkpoint
+
+        return save_checkpoint(self, path)
+
+    @classmethod
+    def load(cls, path) -> "Simulation":
+        from .io import load_checkpoint
+
+        return load_checkpoint(cls, path)

@@ -1,0 +1,120 @@
+"""The compiled step loop: many steps per call, no Python and no allocation inside.
+
+One step (a "cycle") at time t:
+
+1. geometry of the current positions, which also validates them (finite, every cell of positive
+   area, every edge shorter than half the box) and, with the coupling on, the tensions. A state
+   that fails is rolled back to the last good one and the loop stops with a status code;
+2. vertices are wrapped into the box (edges stay exact through the integer shifts);
+3. the T1 phase (only in scenes with ``t1``), then the geometry again if the topology changed;
+4. the integrator advances positions and tensions by dt using the enabled effects.
+
+A call ends after a position update and then validates it once more, so the sequence of
+operations does not depend on where calls start or end: run(2T) and run(T); run(T) are
+bit-identical, and so is save/load in between.
+"""
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from . import t1
+from .effects import N_CALL_COUNTERS, SHAPE_TENSION, T1
+from .effects.compose import evaluate_rates, geometry
+from .integrators import euler_update
+from .mesh.halfedge import COUNTER_EVENTS, COUNTER_STEP, wrap_vertices
+from .parameters import BAD_TENSION, BAD_TOPOLOGY, LOG_FULL, OK
+
+WORK_FIELDS = ("force", "tension_rate", "along", "normal", "pos_prev", "tension_prev", "saved",
+               "candidates", "touched", "calls")
+Work = namedtuple("Work", WORK_FIELDS)
+Work.__doc__ = """Scratch space of the step loop: forces, rates, per-junction force coefficients,
+the last good state (for roll-back), T1 candidates, per-vertex change stamps, and ``calls``,
+how many times each effect was evaluated (tests use it to show disabled effects cost nothing)."""
+
+
+def allocate_work(nv: int, nj: int) -> Work:
+    return Work(
+        force=np.zeros((nv, 2)), tension_rate=np.zeros(nj), along=np.zeros(nj),
+        normal=np.zeros(nj), pos_prev=np.zeros((nv, 2)), tension_prev=np.zeros(nj),
+        saved=np.zeros(2), candidates=np.zeros(nj, np.int64), touched=np.full(nv, -1, np.int64),
+        calls=np.zeros(N_CALL_COUNTERS, np.int64),
+    )
+
+
+@njit(cache=True)
+def validate(tissue, geom, work, params, flags):
+    """Geometry of the current positions; non-OK status if the state is broken."""
+    status = geometry(tissue, tissue.pos, geom, work, params, flags)
+    if status == OK and (flags & SHAPE_TENSION):
+        for j in range(tissue.tension.shape[0]):
+            if not np.isfinite(tissue.tension[j]):
+                geom.diag[0] = BAD_TENSION
+                geom.diag[1] = j
+                return BAD_TENSION
+    return status
+
+
+@njit(cache=True)
+def save_state(tissue, work):
+    work.pos_prev[:, :] = tissue.pos
+    work.tension_prev[:] = tissue.tension
+    work.saved[0] = tissue.clock[0]
+    work.saved[1] = tissue.counters[COUNTER_STEP]
+
+
+@njit(cache=True)
+def rollback(tissue, work):
+    tissue.pos[:, :] = work.pos_prev
+    tissue.tension[:] = work.tension_prev
+    tissue.clock[0] = work.saved[0]
+    tissue.counters[COUNTER_STEP] = np.int64(work.saved[1])
+
+
+@njit(cache=True)
+def advance(tissue, geom, work, params, flags, nsteps):
+    """Run up to ``nsteps`` steps. Returns (status, steps committed)."""
+    log_limit = tissue.events.shape[0] - tissue.pos.shape[0] - 1
+    done = 0
+    stopped = OK
+    for s in range(nsteps):
+        status = validate(tissue, geom, work, params, flags)
+        if status != OK:
+            if s > 0:
+                rollback(tissue, work)
+                return status, s - 1
+            return status, 0
+        wrap_vertices(tissue)
+        if flags & T1:
+            changes = t1.apply(tissue, geom, work, params, tissue.pos)
+            if changes < 0:
+                return BAD_TOPOLOGY, s
+            if changes > 0:
+                status = geometry(tissue, tissue.pos, geom, work, params, flags)
+                if status != OK:
+                    return status, s
+        evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.force,
+                       work.tension_rate)
+        save_state(tissue, work)
+        euler_update(tissue, work, params)
+        done = s + 1
+        if tissue.counters[COUNTER_EVENTS] > log_limit:
+            stopped = LOG_FULL
+            break
+    if done > 0:
+        status = validate(tissue, geom, work, params, flags)
+        if status != OK:
+            rollback(tissue, work)
+            return status, done - 1
+    return stopped, done
+
+
+@njit(cache=True)
+def state_rates(tissue, geom, work, params, flags):
+    """Forces and tension rates at the current state, without changing it (for the API)."""
+    status = geometry(tissue, tissue.pos, geom, work, params, flags)
+    if status != OK:
+        return status
+    evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.force,
+                   work.tension_rate)
+    return OK
