@@ -2,7 +2,7 @@
 
 Numba's on-disk cache is invalidated only when the file that holds the cached function changes,
 not when a function it calls (in another module) changes. To never run a stale kernel we point
-numba at a cache folder keyed by a hash of every source file of this package. This module must be
+numba at a cache folder keyed by a hash of every source file of this package that holds kernels. This module must be
 imported before any kernel module, which ``vertex_env/__init__.py`` does. A user-set
 ``NUMBA_CACHE_DIR`` is respected as it is.
 """
@@ -14,8 +14,11 @@ from pathlib import Path
 def _source_hash(package_dir: Path) -> str:
     digest = hashlib.sha1()
     for path in sorted(package_dir.rglob("*.py")):
+        text = path.read_bytes()
+        if b"njit" not in text:  # only files with compiled kernels can make a cache stale
+            continue
         digest.update(str(path.relative_to(package_dir)).encode())
-        digest.update(path.read_bytes())
+        digest.update(text)
     import numba
 
     digest.update(numba.__version__.encode())

@@ -218,6 +218,11 @@ class Simulation:
 
     # ------------------------------------------------------------------ state
     @property
+    def tissue(self) -> Tissue:
+        """The raw arrays (see ``mesh.halfedge``), for compiled observables; do not modify."""
+        return self._tissue
+
+    @property
     def box(self) -> np.ndarray:
         return self._tissue.box.copy()
 
