@@ -15,7 +15,7 @@ def _source_hash(package_dir: Path) -> str:
     digest = hashlib.sha1()
     for path in sorted(package_dir.rglob("*.py")):
         text = path.read_bytes()
-        if b"njit" not in text:  # only files with compiled kernels can make a cache stale
+        if b"njit" not in text and b"_jit import" not in text:  # only kernel files matter
             continue
         digest.update(str(path.relative_to(package_dir)).encode())
         digest.update(text)

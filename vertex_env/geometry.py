@@ -9,30 +9,63 @@ eigenvector, or ``(0, 0)`` for a cell whose two eigenvalues are equal
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from vertex_env._jit import kernel
 
-from .parameters import BAD_CELL, BAD_EDGE, OK
+from .parameters import BAD_CELL, BAD_EDGE, BAD_TOPOLOGY, OK
 
 GEOMETRY_FIELDS = (
-    "edge", "length", "area", "perimeter", "centre", "sides", "director", "elongation", "diag",
+    "edge", "length", "area", "perimeter", "centre", "sides", "cell_edges", "gyration",
+    "director", "elongation", "diag",
 )
 Geometry = namedtuple("Geometry", GEOMETRY_FIELDS)
 Geometry.__doc__ = """Per-junction ``edge`` (nj, 2) (vector of half-edge 2j) and ``length``;
-per-cell ``area``, ``perimeter``, ``centre`` (mean of the vertices, not wrapped), ``sides``,
-``director`` (nc, 2) and ``elongation`` kappa; ``diag`` = [status, offending index]."""
+per-cell ``area``, ``perimeter``, ``centre`` (mean of the vertices, not wrapped), ``director``
+(nc, 2) and ``elongation`` kappa; the cell table ``cell_edges[c, :sides[c]]`` (the half-edges
+of cell c in CCW order from ``cell_he[c]``, kept up to date by the step loop after each T1, so
+the cell pass reads independent rows instead of chasing ``he_next``); ``diag`` = [status,
+offending index]."""
 
 ISOTROPY_TOLERANCE = 1e-12
+MAX_SIDES = 20  # capacity of a cell-table row; a cell with more sides stops the run (BAD_TOPOLOGY)
 
 
 def allocate_geometry(nj: int, nc: int) -> Geometry:
     return Geometry(
         edge=np.zeros((nj, 2)), length=np.zeros(nj), area=np.zeros(nc), perimeter=np.zeros(nc),
-        centre=np.zeros((nc, 2)), sides=np.zeros(nc, np.int64), director=np.zeros((nc, 2)),
+        centre=np.zeros((nc, 2)), sides=np.zeros(nc, np.int64),
+        cell_edges=np.full((nc, MAX_SIDES), -1, np.int64), gyration=np.zeros((nc, 3)), director=np.zeros((nc, 2)),
         elongation=np.zeros(nc), diag=np.zeros(2, np.int64),
     )
 
 
-@njit(cache=True)
+@kernel
+def rebuild_cell_row(tissue, geom, c):
+    """Refresh row c of the cell table; False if the cell has more than MAX_SIDES sides."""
+    h0 = tissue.cell_he[c]
+    h = h0
+    n = 0
+    while True:
+        if n == MAX_SIDES:
+            return False
+        geom.cell_edges[c, n] = h
+        n += 1
+        h = tissue.he_next[h]
+        if h == h0:
+            break
+    geom.sides[c] = n
+    return True
+
+
+@kernel
+def build_cell_table(tissue, geom):
+    for c in range(tissue.cell_he.shape[0]):
+        if not rebuild_cell_row(tissue, geom, c):
+            geom.diag[1] = c
+            return BAD_TOPOLOGY
+    return OK
+
+
+@kernel
 def junction_geometry(tissue, pos, geom, max_edge):
     """Edge vectors and lengths; returns BAD_EDGE at the first non-finite or over-long edge."""
     lx = tissue.box[0]
@@ -56,17 +89,16 @@ def junction_geometry(tissue, pos, geom, max_edge):
     return status
 
 
-@njit(cache=True)
+@kernel
 def cell_geometry(tissue, pos, geom, with_shape):
-    """Areas, perimeters, centres, sides; directors and elongation if ``with_shape``.
+    """Areas, perimeters, centres; directors and elongation if ``with_shape``.
 
-    Walks each cell from its first half-edge, so positions are unwrapped around the cell.
+    Walks each cell's row of the cell table, so positions are unwrapped around the cell.
     Returns BAD_CELL at the first cell whose area is not a positive finite number.
     """
     status = OK
     for c in range(tissue.cell_he.shape[0]):
-        h0 = tissue.cell_he[c]
-        h = h0
+        n = geom.sides[c]
         ux = 0.0
         uy = 0.0
         area2 = 0.0
@@ -76,60 +108,60 @@ def cell_geometry(tissue, pos, geom, with_shape):
         sxx = 0.0
         sxy = 0.0
         syy = 0.0
-        n = 0
-        while True:
+        for k in range(n):
+            h = geom.cell_edges[c, k]
             j = h >> 1
-            if h & 1:
-                ex = -geom.edge[j, 0]
-                ey = -geom.edge[j, 1]
-            else:
-                ex = geom.edge[j, 0]
-                ey = geom.edge[j, 1]
+            sign = 1.0 - 2.0 * (h & 1)
+            ex = sign * geom.edge[j, 0]
+            ey = sign * geom.edge[j, 1]
             sx += ux
             sy += uy
-            if with_shape:
-                sxx += ux * ux
-                sxy += ux * uy
-                syy += uy * uy
+            sxx += ux * ux
+            sxy += ux * uy
+            syy += uy * uy
             area2 += ux * ey - uy * ex
             perimeter += geom.length[j]
             ux += ex
             uy += ey
-            n += 1
-            h = tissue.he_next[h]
-            if h == h0:
-                break
         area = 0.5 * area2
         geom.area[c] = area
         geom.perimeter[c] = perimeter
-        geom.sides[c] = n
-        mx = sx / n
-        my = sy / n
-        v0 = tissue.he_origin[h0]
+        inv_n = 1.0 / n
+        mx = sx * inv_n
+        my = sy * inv_n
+        v0 = tissue.he_origin[geom.cell_edges[c, 0]]
         geom.centre[c, 0] = pos[v0, 0] + mx
         geom.centre[c, 1] = pos[v0, 1] + my
-        if with_shape:
-            gxx = sxx / n - mx * mx
-            gxy = sxy / n - mx * my
-            gyy = syy / n - my * my
-            dxx = gxx - gyy
-            spread = np.sqrt(dxx * dxx + 4.0 * gxy * gxy)  # g1 - g2
-            trace = gxx + gyy  # g1 + g2
-            if spread <= ISOTROPY_TOLERANCE * trace or spread == 0.0:
-                geom.director[c, 0] = 0.0
-                geom.director[c, 1] = 0.0
-                geom.elongation[c] = 0.0
-            else:
-                geom.director[c, 0] = dxx / spread
-                geom.director[c, 1] = 2.0 * gxy / spread
-                geom.elongation[c] = spread / trace
+        geom.gyration[c, 0] = sxx * inv_n - mx * mx
+        geom.gyration[c, 1] = sxy * inv_n - mx * my
+        geom.gyration[c, 2] = syy * inv_n - my * my
         if not area > 0.0 and status == OK:
             status = BAD_CELL
             geom.diag[1] = c
+    if with_shape:
+        directors(geom)
     return status
 
 
-@njit(cache=True)
+@kernel
+def directors(geom):
+    """Director (cos 2psi, sin 2psi) and elongation from the gyration tensor, branch-free so the
+    square roots and divisions of successive cells overlap."""
+    for c in range(geom.gyration.shape[0]):
+        gxx = geom.gyration[c, 0]
+        gxy = geom.gyration[c, 1]
+        gyy = geom.gyration[c, 2]
+        dxx = gxx - gyy
+        spread = np.sqrt(dxx * dxx + 4.0 * gxy * gxy)  # g1 - g2
+        trace = gxx + gyy  # g1 + g2
+        has = spread > ISOTROPY_TOLERANCE * trace and spread > 0.0
+        inv_spread = 1.0 / spread if has else 0.0
+        geom.director[c, 0] = dxx * inv_spread
+        geom.director[c, 1] = 2.0 * gxy * inv_spread
+        geom.elongation[c] = spread / trace if has else 0.0
+
+
+@kernel
 def compute_geometry(tissue, pos, geom, max_edge, with_shape):
     """Both passes; the first failure is recorded in ``geom.diag`` and returned."""
     geom.diag[0] = OK

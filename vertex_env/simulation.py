@@ -10,7 +10,7 @@ from collections import namedtuple
 from pathlib import Path
 
 import numpy as np
-from numba import njit
+from vertex_env._jit import kernel
 
 from . import parameters as P
 from .effects import REGISTRY, T1
@@ -45,7 +45,7 @@ class NumericalInstabilityError(RuntimeError):
         self.junctions = tuple(int(j) for j in junctions)
 
 
-@njit(cache=True)
+@kernel
 def _cell_table(tissue):
     """CCW vertex indices of every cell, flattened, with offsets."""
     nc = tissue.cell_he.shape[0]
@@ -110,10 +110,15 @@ class Simulation:
         self._tissue = tissue
         nv, nj, nc = len(tissue.pos), len(tissue.junction_alive), len(tissue.cell_he)
         self._geom = allocate_geometry(nj, nc)
-        self._work = allocate_work(nv, nj)
+        self._work = allocate_work(nv, nj, nc)
         self._params = scene.kernel_params(tissue.box)
         self._flags = scene.flags
         self._events = []  # drained chunks of the T1 log
+        from .geometry import build_cell_table
+
+        if build_cell_table(tissue, self._geom) != P.OK:
+            raise InvalidTilingError(f"cell {int(self._geom.diag[1])} has more sides than the "
+                                     "cell table holds")
         if fresh:
             tissue.zeta[:] = scene.zeta
             status = self._geometry()
@@ -236,7 +241,7 @@ class Simulation:
 
     @property
     def vertices(self) -> np.ndarray:
-        """(nv, 2) vertex positions wrapped into the box (free slots keep their last position)."""
+        """(nv, 2) vertex positions wrapped into the box (free slots sit at the origin)."""
         pos = self._tissue.pos
         return pos - np.floor(pos / self._tissue.box) * self._tissue.box
 

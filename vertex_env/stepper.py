@@ -16,33 +16,34 @@ bit-identical, and so is save/load in between.
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from vertex_env._jit import kernel
 
 from . import t1
 from .effects import N_CALL_COUNTERS, SHAPE_TENSION, T1
 from .effects.compose import evaluate_rates, geometry
-from .integrators import euler_update
+from .geometry import rebuild_cell_row
+from .integrators import NEEDS_WRAP, euler_update
 from .mesh.halfedge import COUNTER_EVENTS, COUNTER_STEP, wrap_vertices
 from .parameters import BAD_TENSION, BAD_TOPOLOGY, LOG_FULL, OK
 
-WORK_FIELDS = ("force", "tension_rate", "along", "normal", "pos_prev", "tension_prev", "saved",
-               "candidates", "touched", "calls")
+WORK_FIELDS = ("force", "tension_rate", "de_da", "de_dp", "zeta_director", "pos_prev",
+               "tension_prev", "saved", "status", "candidates", "touched", "calls")
 Work = namedtuple("Work", WORK_FIELDS)
-Work.__doc__ = """Scratch space of the step loop: forces, rates, per-junction force coefficients,
-the last good state (for roll-back), T1 candidates, per-vertex change stamps, and ``calls``,
+Work.__doc__ = """Scratch space of the step loop: forces, rates, per-cell force terms, the last good state (for roll-back),
+``status`` = [a vertex left the box], T1 candidates, per-vertex change stamps, and ``calls``,
 how many times each effect was evaluated (tests use it to show disabled effects cost nothing)."""
 
 
-def allocate_work(nv: int, nj: int) -> Work:
+def allocate_work(nv: int, nj: int, nc: int) -> Work:
     return Work(
-        force=np.zeros((nv, 2)), tension_rate=np.zeros(nj), along=np.zeros(nj),
-        normal=np.zeros(nj), pos_prev=np.zeros((nv, 2)), tension_prev=np.zeros(nj),
-        saved=np.zeros(2), candidates=np.zeros(nj, np.int64), touched=np.full(nv, -1, np.int64),
+        force=np.zeros((nv, 2)), tension_rate=np.zeros(nj), de_da=np.zeros(nc),
+        de_dp=np.zeros(nc), zeta_director=np.zeros((nc, 2)), pos_prev=np.zeros((nv, 2)),
+        tension_prev=np.zeros(nj), saved=np.zeros(2), status=np.ones(1, np.int64), candidates=np.zeros(nj, np.int64), touched=np.full(nv, -1, np.int64),
         calls=np.zeros(N_CALL_COUNTERS, np.int64),
     )
 
 
-@njit(cache=True)
+@kernel
 def validate(tissue, geom, work, params, flags):
     """Geometry of the current positions; non-OK status if the state is broken."""
     status = geometry(tissue, tissue.pos, geom, work, params, flags)
@@ -55,15 +56,18 @@ def validate(tissue, geom, work, params, flags):
     return status
 
 
-@njit(cache=True)
-def save_state(tissue, work):
-    work.pos_prev[:, :] = tissue.pos
-    work.tension_prev[:] = tissue.tension
-    work.saved[0] = tissue.clock[0]
-    work.saved[1] = tissue.counters[COUNTER_STEP]
+@kernel
+def refresh_cell_rows(tissue, geom, first_event):
+    """Rebuild the cell-table rows of the cells named by events logged since ``first_event``."""
+    for k in range(first_event, min(tissue.counters[COUNTER_EVENTS], tissue.events.shape[0])):
+        for col in range(3, 7):
+            if not rebuild_cell_row(tissue, geom, np.int64(tissue.events[k, col])):
+                geom.diag[1] = np.int64(tissue.events[k, col])
+                return False
+    return True
 
 
-@njit(cache=True)
+@kernel
 def rollback(tissue, work):
     tissue.pos[:, :] = work.pos_prev
     tissue.tension[:] = work.tension_prev
@@ -71,7 +75,7 @@ def rollback(tissue, work):
     tissue.counters[COUNTER_STEP] = np.int64(work.saved[1])
 
 
-@njit(cache=True)
+@kernel
 def advance(tissue, geom, work, params, flags, nsteps):
     """Run up to ``nsteps`` steps. Returns (status, steps committed)."""
     log_limit = tissue.events.shape[0] - tissue.pos.shape[0] - 1
@@ -84,18 +88,21 @@ def advance(tissue, geom, work, params, flags, nsteps):
                 rollback(tissue, work)
                 return status, s - 1
             return status, 0
-        wrap_vertices(tissue)
+        if work.status[NEEDS_WRAP]:
+            wrap_vertices(tissue)
         if flags & T1:
+            first_event = tissue.counters[COUNTER_EVENTS]
             changes = t1.apply(tissue, geom, work, params, tissue.pos)
             if changes < 0:
                 return BAD_TOPOLOGY, s
             if changes > 0:
+                if not refresh_cell_rows(tissue, geom, first_event):
+                    return BAD_TOPOLOGY, s
                 status = geometry(tissue, tissue.pos, geom, work, params, flags)
                 if status != OK:
                     return status, s
         evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.force,
                        work.tension_rate)
-        save_state(tissue, work)
         euler_update(tissue, work, params)
         done = s + 1
         if tissue.counters[COUNTER_EVENTS] > log_limit:
@@ -109,7 +116,7 @@ def advance(tissue, geom, work, params, flags, nsteps):
     return stopped, done
 
 
-@njit(cache=True)
+@kernel
 def state_rates(tissue, geom, work, params, flags):
     """Forces and tension rates at the current state, without changing it (for the API)."""
     status = geometry(tissue, tissue.pos, geom, work, params, flags)

@@ -16,7 +16,7 @@ gain a junction on resolution). Every event is appended to ``tissue.events``.
 Owns topology changes only; positions move only at merge (midpoint) and resolution (+-l'/2).
 """
 import numpy as np
-from numba import njit
+from vertex_env._jit import kernel
 
 from .mesh.halfedge import (COUNTER_EVENTS, COUNTER_FREE_J, COUNTER_FREE_V, COUNTER_HOLDS,
                             COUNTER_STEP, EVENT_MERGE, EVENT_RESOLVE, ccw_next, edge_vector)
@@ -25,7 +25,7 @@ from .geometry import junction_geometry
 from .effects import CALL_T1_SCAN
 
 
-@njit(cache=True)
+@kernel
 def log_event(tissue, kind, v, ca, cb, cc, cd, j):
     k = tissue.counters[COUNTER_EVENTS]
     if k < tissue.events.shape[0]:
@@ -41,7 +41,7 @@ def log_event(tissue, kind, v, ca, cb, cc, cd, j):
     tissue.counters[COUNTER_EVENTS] = k + 1
 
 
-@njit(cache=True)
+@kernel
 def relative_centre(tissue, h0):
     """Mean of the vertices of cell(h0), relative to the origin of ``h0``."""
     h = h0
@@ -63,7 +63,7 @@ def relative_centre(tissue, h0):
     return sx / n, sy / n
 
 
-@njit(cache=True)
+@kernel
 def merge(tissue, j, hold_time):
     """Collapse junction ``j`` into a four-fold vertex at its midpoint. Returns that vertex."""
     h = 2 * j
@@ -106,6 +106,8 @@ def merge(tissue, j, hold_time):
     tissue.pos[a, 1] += 0.5 * ey
     tissue.vertex_he[a] = keep
     tissue.vertex_he[b] = -1
+    tissue.pos[b, 0] = 0.0  # a free slot sits at the origin, inside the box
+    tissue.pos[b, 1] = 0.0
     tissue.junction_alive[j] = 0
     tissue.tension[j] = 0.0
     tissue.prev_length[j] = 0.0
@@ -121,7 +123,7 @@ def merge(tissue, j, hold_time):
     return a
 
 
-@njit(cache=True)
+@kernel
 def choose_lost_sector(tissue, v):
     """For a four-fold vertex read from input: the pair of opposite cells farther apart loses contact."""
     h1 = tissue.vertex_he[v]
@@ -137,7 +139,7 @@ def choose_lost_sector(tissue, v):
     return h1 if d13 >= d24 else h2
 
 
-@njit(cache=True)
+@kernel
 def resolve(tissue, v, new_length):
     """Split four-fold vertex ``v``; returns the new junction, or -1 if the vertex is not four-fold."""
     h1 = tissue.hold_he[v]
@@ -213,7 +215,7 @@ def resolve(tissue, v, new_length):
     return k
 
 
-@njit(cache=True)
+@kernel
 def candidate_ok(tissue, geom, touched, step, j):
     h = 2 * j
     a = tissue.he_origin[h]
@@ -234,7 +236,7 @@ def candidate_ok(tissue, geom, touched, step, j):
     return True
 
 
-@njit(cache=True)
+@kernel
 def apply(tissue, geom, work, params, pos):
     """One T1 phase at the current time; returns the number of topology changes, or -1."""
     t = tissue.clock[0]

@@ -1,8 +1,9 @@
 """The physical effects a scene can switch on, one module each, registered here.
 
-Each force effect module provides ``add_junction_forces(tissue, geom, params, tension, along,
-normal)`` (adds per-junction coefficients: ``along`` is a line tension, ``normal`` a push
-normal to the junction on both its ends) and ``energy(tissue, geom, params, tension)``.
+An elastic cell term provides ``cell_coefficients(tissue, geom, params, c) -> (de/da_c,
+de/dp_c)`` and ``energy(tissue, geom, params, tension)``; the coupling provides per-junction
+tension dynamics. Every term of this model acts through junctions (a line tension along, a
+pressure difference across), so one scatter pass turns them all into vertex forces.
 ``compose.py`` calls exactly the ones whose bit is set in a scene's flags. Adding an effect:
 write its module, give it a bit and a row below, and one line in ``compose.py``.
 """

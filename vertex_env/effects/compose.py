@@ -1,10 +1,11 @@
 """The rate function the integrators call: geometry, then exactly the effects a scene names.
 
-``evaluate_rates`` turns the per-junction coefficients of the enabled effects into vertex forces
-in one scatter pass, and the tension rate of the shape-tension coupling (zero without it).
+``evaluate_rates`` asks each enabled cell term for (de/da, de/dp) per cell, then turns them and
+the junction tensions of the coupling into vertex forces in one scatter pass over the junctions,
+with the tension rate of the coupling (zero without it).
 """
 
-from numba import njit
+from vertex_env._jit import kernel
 
 from ..parameters import MAX_EDGE
 from ..geometry import compute_geometry
@@ -12,7 +13,7 @@ from . import (AREA, CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSI
                PERIMETER, SHAPE_TENSION, area, perimeter, shape_tension)
 
 
-@njit(cache=True)
+@kernel
 def geometry(tissue, pos, geom, work, params, flags):
     """The geometry pass with directors only when an enabled effect needs them."""
     with_shape = (flags & NEED_SHAPE) != 0
@@ -21,50 +22,91 @@ def geometry(tissue, pos, geom, work, params, flags):
     return compute_geometry(tissue, pos, geom, params[MAX_EDGE], with_shape)
 
 
-@njit(cache=True)
-def scatter_forces(tissue, geom, along, normal, force):
+@kernel
+def cell_terms(tissue, geom, work, params, flags):
+    """Per-cell de/da and de/dp of the enabled elastic terms, and the coupling's zeta * director."""
+    use_area = (flags & AREA) != 0
+    use_perimeter = (flags & PERIMETER) != 0
+    use_tension = (flags & SHAPE_TENSION) != 0
+    de_da = work.de_da
+    de_dp = work.de_dp
+    for c in range(tissue.cell_he.shape[0]):
+        da = 0.0
+        dp = 0.0
+        if use_area:
+            a, p = area.cell_coefficients(tissue, geom, params, c)
+            da += a
+            dp += p
+        if use_perimeter:
+            a, p = perimeter.cell_coefficients(tissue, geom, params, c)
+            da += a
+            dp += p
+        if use_tension:
+            shape_tension.prepare_cell(tissue, geom, c, work.zeta_director)
+        de_da[c] = da
+        de_dp[c] = dp
+
+
+@kernel
+def junction_forces(alive, he_cell, he_origin, edge, length, de_da, de_dp, tension,
+                    zeta_director, use_tension, inv_tau, force, tension_rate):
+    """One pass over the junctions: line tension along, pressure difference across, scattered
+    to both ends; and d gamma/dt. Plain arrays, so every load can be hoisted and kept."""
     force[:, :] = 0.0
-    for j in range(tissue.junction_alive.shape[0]):
-        if tissue.junction_alive[j] == 0:
+    for j in range(alive.shape[0]):
+        if alive[j] == 0:
+            tension_rate[j] = 0.0
             continue
-        ex = geom.edge[j, 0]
-        ey = geom.edge[j, 1]
-        inv = 1.0 / geom.length[j]
-        fa_x = along[j] * ex * inv
-        fa_y = along[j] * ey * inv
-        fn_x = -normal[j] * ey
-        fn_y = normal[j] * ex
-        a = tissue.he_origin[2 * j]
-        b = tissue.he_origin[2 * j + 1]
-        force[a, 0] += fa_x + fn_x
-        force[a, 1] += fa_y + fn_y
-        force[b, 0] += fn_x - fa_x
-        force[b, 1] += fn_y - fa_y
+        ex = edge[j, 0]
+        ey = edge[j, 1]
+        inv = 1.0 / length[j]
+        tx = ex * inv
+        ty = ey * inv
+        left = he_cell[2 * j]
+        right = he_cell[2 * j + 1]
+        along = de_dp[left] + de_dp[right]
+        normal = 0.5 * (de_da[left] - de_da[right])
+        if use_tension:
+            gamma = tension[j]
+            along += gamma
+            tension_rate[j] = shape_tension.tension_rate(gamma, zeta_director, left, right, tx, ty,
+                                                         inv_tau)
+        else:
+            tension_rate[j] = 0.0
+        fa_x = along * tx
+        fa_y = along * ty
+        fn_x = -normal * ey
+        fn_y = normal * ex
+        va = he_origin[2 * j]
+        vb = he_origin[2 * j + 1]
+        force[va, 0] += fa_x + fn_x
+        force[va, 1] += fa_y + fn_y
+        force[vb, 0] += fn_x - fa_x
+        force[vb, 1] += fn_y - fa_y
 
 
-@njit(cache=True)
+@kernel
 def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate):
-    """Vertex velocities (``force``, overdamped) and d gamma/dt from the geometry in ``geom``."""
-    along = work.along
-    normal = work.normal
-    along[:] = 0.0
-    normal[:] = 0.0
+    """Vertex velocities (``force``, overdamped) and d gamma/dt from the geometry in ``geom``.
+
+    Every term of this model acts through junctions: a cell term reports (de/da, de/dp) per
+    cell, the coupling a tension per junction; ``junction_forces`` sums them in one pass.
+    """
+    use_tension = (flags & SHAPE_TENSION) != 0
     if flags & AREA:
         work.calls[CALL_AREA] += 1
-        area.add_junction_forces(tissue, geom, params, tension, along, normal)
     if flags & PERIMETER:
         work.calls[CALL_PERIMETER] += 1
-        perimeter.add_junction_forces(tissue, geom, params, tension, along, normal)
-    if flags & SHAPE_TENSION:
+    if use_tension:
         work.calls[CALL_SHAPE_TENSION] += 1
-        shape_tension.add_junction_forces(tissue, geom, params, tension, along, normal)
-        shape_tension.tension_rate(tissue, geom, params, tension, tension_rate)
-    else:
-        tension_rate[:] = 0.0
-    scatter_forces(tissue, geom, along, normal, force)
+    cell_terms(tissue, geom, work, params, flags)
+    inv_tau = shape_tension.rate_constant(params) if use_tension else 0.0
+    junction_forces(tissue.junction_alive, tissue.he_cell, tissue.he_origin, geom.edge,
+                    geom.length, work.de_da, work.de_dp, tension, work.zeta_director, use_tension,
+                    inv_tau, force, tension_rate)
 
 
-@njit(cache=True)
+@kernel
 def energies(tissue, geom, params, flags, tension):
     """(passive e_VM of the enabled elastic terms, sum_j gamma_j l_j)."""
     passive = 0.0

@@ -45,7 +45,7 @@ Rotation around a vertex: the outgoing half-edge after ``h`` counter-clockwise i
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from vertex_env._jit import inline_kernel, kernel
 
 COUNTER_STEP, COUNTER_EVENTS, COUNTER_FREE_V, COUNTER_FREE_J, COUNTER_HOLDS = range(5)
 EVENT_MERGE, EVENT_RESOLVE = 1, 2
@@ -100,13 +100,13 @@ def copy_tissue(tissue: Tissue) -> Tissue:
     return Tissue(*(np.array(a, copy=True) for a in tissue))
 
 
-@njit(cache=True, inline="always")
+@inline_kernel
 def ccw_next(tissue, h):
     """The outgoing half-edge after ``h`` counter-clockwise around its origin."""
     return tissue.he_prev[h] ^ 1
 
 
-@njit(cache=True)
+@kernel
 def vertex_degree(tissue, v):
     h0 = tissue.vertex_he[v]
     if h0 < 0:
@@ -121,7 +121,7 @@ def vertex_degree(tissue, v):
     return n
 
 
-@njit(cache=True)
+@kernel
 def edge_vector(tissue, h):
     """The exact vector of half-edge ``h`` on the torus."""
     a = tissue.he_origin[h]
@@ -131,7 +131,7 @@ def edge_vector(tissue, h):
     return ex, ey
 
 
-@njit(cache=True)
+@kernel
 def shift_vertex_frame(tissue, v, kx, ky):
     """Move vertex ``v`` by ``-(kx Lx, ky Ly)`` and fix the shifts of its half-edges."""
     tissue.pos[v, 0] -= kx * tissue.box[0]
@@ -148,7 +148,7 @@ def shift_vertex_frame(tissue, v, kx, ky):
             break
 
 
-@njit(cache=True)
+@kernel
 def wrap_vertices(tissue):
     """Bring every live vertex back into [0, L) by whole box lengths; edges stay exact."""
     lx = tissue.box[0]

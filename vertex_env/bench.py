@@ -1,0 +1,135 @@
+"""Steps per second against tissue size, for ``vertex-env bench``.
+
+Two scenes: ``passive`` (effects area and perimeter: the passive vertex model, no T1) and
+``full`` (the paper's scene, ``Scene()``'s effects: area, perimeter, shape-tension coupling, T1).
+For each scene and size the tissue is built, warmed up (the first call compiles or loads the
+numba kernels, and the first steps relax the initial lattice), then stepped ``repeats`` times for
+about ``seconds / repeats`` each; the reported rate is the median. Everything runs on one thread
+of the calling process.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import statistics
+import time
+from dataclasses import asdict, dataclass
+
+from .scene import Scene
+from .simulation import Simulation
+
+SCENES = {
+    "passive": dict(effects=("area", "perimeter")),
+    "full": dict(),
+}
+DEFAULT_SIZES = (8, 16, 32, 64, 128)
+REFERENCE_SIZE = 16
+
+
+@dataclass
+class BenchRow:
+    scene: str
+    nx: int
+    ny: int
+    cells: int
+    steps_per_s: float  # median over repeats
+    ns_per_cell_step: float
+    ratio_to_ref: float  # per-cell cost relative to the reference size of the same scene
+    repeats: int
+    steps_per_repeat: int
+    t1_events: int  # T1s during the timed steps (0 for the passive scene)
+
+
+def _timed(sim, n):
+    t0 = time.perf_counter()
+    sim.step(n)
+    return time.perf_counter() - t0
+
+
+def bench_one(scene: Scene, repeats: int = 5, seconds: float = 2.0, warmup_steps: int = 200):
+    """Median steps/s of ``scene`` over ``repeats`` timings of about ``seconds/repeats`` each.
+
+    Returns ``(median_rate, steps_per_repeat, t1_events_during_timing)``.
+    """
+    sim = Simulation(scene)
+    sim.step(1)  # compile or load the kernels
+    sim.step(warmup_steps)
+    # calibrate the steps per repeat from a short timing
+    probe = max(10, warmup_steps // 4)
+    elapsed = _timed(sim, probe)
+    rate = probe / max(elapsed, 1e-9)
+    n = max(10, int(rate * seconds / max(repeats, 1)))
+    t1_before = len(sim.t1_events)
+    rates = [n / _timed(sim, n) for _ in range(max(repeats, 1))]
+    return statistics.median(rates), n, len(sim.t1_events) - t1_before
+
+
+def run_bench(sizes=DEFAULT_SIZES, scenes=("passive", "full"), repeats=5, seconds=2.0,
+              warmup_steps=200, progress=None):
+    """Benchmark every scene at every size; returns a list of ``BenchRow``."""
+    rows = []
+    for name in scenes:
+        if name not in SCENES:
+            raise ValueError(f"unknown bench scene {name!r}; known are {sorted(SCENES)}")
+        scene_rows = []
+        for n in sizes:
+            scene = Scene(nx=int(n), ny=int(n), **SCENES[name])
+            rate, steps, t1s = bench_one(scene, repeats=repeats, seconds=seconds,
+                                         warmup_steps=warmup_steps)
+            cells = scene.n_cells
+            row = BenchRow(scene=name, nx=scene.nx, ny=scene.ny, cells=cells, steps_per_s=rate,
+                           ns_per_cell_step=1e9 / (rate * cells), ratio_to_ref=float("nan"),
+                           repeats=repeats, steps_per_repeat=steps, t1_events=t1s)
+            scene_rows.append(row)
+            if progress is not None:
+                progress(row)
+        ref = [r for r in scene_rows if r.nx == REFERENCE_SIZE] or scene_rows[:1]
+        for r in scene_rows:
+            r.ratio_to_ref = r.ns_per_cell_step / ref[0].ns_per_cell_step
+        rows.extend(scene_rows)
+    return rows
+
+
+def reference_label(rows) -> str:
+    sizes = sorted({r.nx for r in rows})
+    ref = REFERENCE_SIZE if REFERENCE_SIZE in sizes else (sizes[0] if sizes else REFERENCE_SIZE)
+    return f"{ref}x{ref}"
+
+
+HEADER = ("scene", "size", "cells", "steps/s", "ns/cell/step", "per-cell cost vs {ref}", "T1s")
+
+
+def _cells(rows):
+    ref = reference_label(rows)
+    header = [h.format(ref=ref) for h in HEADER]
+    body = [[r.scene, f"{r.nx}x{r.ny}", str(r.cells), f"{r.steps_per_s:,.0f}",
+             f"{r.ns_per_cell_step:.1f}", f"{r.ratio_to_ref:.2f}", str(r.t1_events)]
+            for r in rows]
+    return header, body
+
+
+def format_table(rows) -> str:
+    header, body = _cells(rows)
+    widths = [max(len(x) for x in col) for col in zip(header, *body)]
+    lines = ["  ".join(h.rjust(w) for h, w in zip(header, widths)),
+             "  ".join("-" * w for w in widths)]
+    lines += ["  ".join(c.rjust(w) for c, w in zip(line, widths)) for line in body]
+    return "\n".join(lines)
+
+
+def format_markdown(rows) -> str:
+    header, body = _cells(rows)
+    lines = ["| " + " | ".join(header) + " |",
+             "|" + "|".join("---" if i < 2 else "---:" for i in range(len(header))) + "|"]
+    lines += ["| " + " | ".join(line) + " |" for line in body]
+    return "\n".join(lines)
+
+
+def format_csv(rows) -> str:
+    buf = io.StringIO()
+    fields = list(asdict(rows[0]).keys()) if rows else list(BenchRow.__dataclass_fields__)
+    writer = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
+    writer.writeheader()
+    for r in rows:
+        writer.writerow(asdict(r))
+    return buf.getvalue()

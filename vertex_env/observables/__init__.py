@@ -1,0 +1,21 @@
+"""Observables of a ``Simulation``: nematic order, shape, T1 counts, MSD, defects and the
+radial profiles around +1 defects (definitions in MODEL.md, "Observables").
+
+Every function takes a ``Simulation`` and runs compiled kernels on its raw arrays; topology
+tables are cached per connectivity, so each can be called every control step of an episode.
+"""
+from .defects import Defect, defects, fine_charges, ring_charges, total_charge
+from .fields import director_angles
+from .msd import MSDRecorder
+from .order import nematic_order
+from .profiles import DefectProfiles, Profiles, defect_profiles
+from .shape import (elongation, energy, mean_shape_index, shape_index, side_fractions, sides,
+                    t1_count, t1_rate)
+from .topology import tables_for
+
+__all__ = [
+    "nematic_order", "director_angles", "shape_index", "mean_shape_index", "elongation",
+    "energy", "sides", "side_fractions", "t1_count", "t1_rate", "defects", "Defect",
+    "fine_charges", "ring_charges", "total_charge", "defect_profiles", "DefectProfiles",
+    "Profiles", "MSDRecorder", "tables_for",
+]

@@ -1,0 +1,278 @@
+"""Topological defects of the cell-director field.
+
+Two counts are offered.
+
+``defects`` -- the finder of the paper's Appendix A. For each vertex, the cells at topological
+distance 3 (see ``topology``) are ordered counter-clockwise by the angle of the vector from the
+vertex to the cell centre (minimum image), and the headless director differences between
+consecutive cells, each wrapped into [-pi/2, pi/2], are summed around the ring; the vertex charge
+is sum / 2pi (a multiple of 1/2, computed exactly as an integer count of half-turns). Choices the
+paper leaves open, made here:
+
+* Director-less cells are left out of the ring (the ring closes over the remaining cells); a
+  vertex whose ring keeps fewer than 3 cells has charge 0.
+* "Within three cells' distance" of vertex v = a vertex of any cell at topological distance
+  <= 3 from v.
+* Merging: vertices of the same non-zero charge are grouped greedily, densest first: the vertex
+  with the most same-charge vertices within three cells (ties: lowest index) seeds a defect that
+  takes every ungrouped same-charge vertex within three cells of the seed; repeat. Seeding at the
+  densest vertex puts the seed in the middle of the blob of vertices a defect charges, so one
+  defect is not split into several. The position is the mean of the group's positions (minimum
+  image about the seed), wrapped into the box.
+* ``cells`` of a defect: the cells around the group member nearest to the defect position (the
+  three, or four, cells meeting at the core). ``vertices``: the whole group.
+* Vortex or aster (+1 only): ``alignment`` = mean over the seed's cells at distance <= 3 (with a
+  director) of cos 2(psi_c - theta_c), theta_c the angle of the vector from the defect to the cell
+  centre: +1 for directors pointing radially (aster), -1 for tangential directors (vortex).
+  ``kind`` is "vortex" if alignment < 0, else "aster"; None for any other charge.
+
+The distance-3 rings overlap and the merging is heuristic, so the charges found need not sum to
+zero on the torus. ``fine_charges`` is the exact fine-grained count: the winding over the loop of
+the three (four at a four-fold vertex) cells around each vertex. Each junction's pair of cells is
+crossed once in each direction by the loops of its two end vertices and the wrapped difference is
+odd, so the charges sum to exactly zero for any field. The loops see only 0 and +-1/2 (+-1 at a
+four-fold vertex). There a director-less cell is given psi = 0: a gauge choice that moves charge
+between the vertices of that cell but leaves the total around the cell, and the zero sum, alone.
+"""
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from .fields import director_angles, half_turns, min_image
+from .topology import tables_for
+
+Defect = namedtuple("Defect", ["charge", "x", "y", "kind", "cells", "vertices", "alignment"])
+Defect.__doc__ = """One merged defect: ``charge`` (+-1/2, +-1, ...), position ``x``, ``y`` in the box,
+``kind`` "vortex"/"aster" for +1 (None otherwise), ``cells`` of the core, ``vertices`` merged,
+``alignment`` <cos 2(psi - theta_radial)> around it (-1 vortex ... +1 aster)."""
+
+
+@njit(cache=True, inline="always")
+def _pseudo_angle(dx, dy):
+    """A cheap monotone stand-in for atan2 in [0, 4): enough to order by angle."""
+    s = abs(dx) + abs(dy)
+    if s == 0.0:
+        return 0.0
+    if dy >= 0.0:
+        if dx >= 0.0:
+            return dy / s
+        return 2.0 - dy / s
+    if dx < 0.0:
+        return 2.0 - dy / s
+    return 4.0 + dy / s
+
+
+@njit(cache=True)
+def _ring_charges(pos, box, centre, psi, vertex_he, layer_off, near, q2):
+    """Twice the paper's charge at every vertex (distance-3 ring, director-less cells skipped)."""
+    lx = box[0]
+    ly = box[1]
+    ilx = 1.0 / lx
+    ily = 1.0 / ly
+    ipi = 1.0 / np.pi
+    size = 64
+    for v in range(vertex_he.shape[0]):
+        size = max(size, layer_off[v, 3] - layer_off[v, 2])
+    key = np.empty(size)
+    val = np.empty(size)
+    for v in range(vertex_he.shape[0]):
+        q2[v] = 0
+        if vertex_he[v] < 0:
+            continue
+        px = pos[v, 0]
+        py = pos[v, 1]
+        m = 0
+        for k in range(layer_off[v, 2], layer_off[v, 3]):
+            c = near[k]
+            p = psi[c]
+            if np.isnan(p):
+                continue
+            dx = centre[c, 0] - px
+            dy = centre[c, 1] - py
+            a = _pseudo_angle(dx - lx * np.rint(dx * ilx), dy - ly * np.rint(dy * ily))
+            i = m
+            while i > 0 and key[i - 1] > a:  # insertion sort, rings are ~15 cells
+                key[i] = key[i - 1]
+                val[i] = val[i - 1]
+                i -= 1
+            key[i] = a
+            val[i] = p
+            m += 1
+        if m < 3:
+            continue
+        turns = np.rint((val[0] - val[m - 1]) * ipi)
+        for i in range(m - 1):
+            turns += np.rint((val[i + 1] - val[i]) * ipi)
+        q2[v] = -int(turns)
+
+
+@njit(cache=True)
+def _fine_charges(vertex_he, vert_cells, vert_deg, psi, q2):
+    """Twice the winding over the cells around each vertex (director-less cells: psi = 0)."""
+    for v in range(vertex_he.shape[0]):
+        q2[v] = 0
+        d = vert_deg[v]
+        if vertex_he[v] < 0 or d == 0:
+            continue
+        turns = 0.0
+        for i in range(d):
+            a = psi[vert_cells[v, i]]
+            b = psi[vert_cells[v, (i + 1) % d]]
+            if np.isnan(a):
+                a = 0.0
+            if np.isnan(b):
+                b = 0.0
+            turns += half_turns(b - a)
+        q2[v] = -int(turns)
+
+
+@njit(cache=True)
+def _merge(q2, pos, box, centre, psi, layer_off, near, cell_vert_off, cell_vert, vert_deg):
+    """Group same-charge vertices within three cells, densest first (see module docstring)."""
+    lx = box[0]
+    ly = box[1]
+    nv = q2.shape[0]
+    charged = np.flatnonzero(q2 != 0)
+    nq = charged.shape[0]
+    stamp = np.full(nv, -1, np.int64)
+    tick = 0
+    density = np.zeros(nq, np.int64)
+    for i in range(nq):
+        v = charged[i]
+        tick += 1
+        n = 0
+        for k in range(layer_off[v, 0], layer_off[v, 3]):
+            c = near[k]
+            for m in range(cell_vert_off[c], cell_vert_off[c + 1]):
+                u = cell_vert[m]
+                if stamp[u] != tick:
+                    stamp[u] = tick
+                    if q2[u] == q2[v]:
+                        n += 1
+        density[i] = n
+    order = np.argsort(-density, kind="mergesort")
+    label = np.full(nv, -1, np.int64)
+    d_q2 = np.zeros(nq, np.int64)
+    d_x = np.zeros(nq)
+    d_y = np.zeros(nq)
+    d_align = np.zeros(nq)
+    d_core = np.zeros(nq, np.int64)
+    d_off = np.zeros(nq + 1, np.int64)
+    members = np.zeros(nq, np.int64)
+    nd = 0
+    nm = 0
+    for i in range(nq):
+        v = charged[order[i]]
+        if label[v] >= 0:
+            continue
+        label[v] = nd
+        members[nm] = v
+        nm += 1
+        sx = 0.0
+        sy = 0.0
+        tick += 1
+        stamp[v] = tick
+        for k in range(layer_off[v, 0], layer_off[v, 3]):
+            c = near[k]
+            for m in range(cell_vert_off[c], cell_vert_off[c + 1]):
+                u = cell_vert[m]
+                if stamp[u] == tick:
+                    continue
+                stamp[u] = tick
+                if q2[u] == q2[v] and label[u] < 0:
+                    label[u] = nd
+                    members[nm] = u
+                    nm += 1
+                    sx += min_image(pos[u, 0] - pos[v, 0], lx)
+                    sy += min_image(pos[u, 1] - pos[v, 1], ly)
+        count = nm - d_off[nd]
+        x = pos[v, 0] + sx / count
+        y = pos[v, 1] + sy / count
+        x -= lx * np.floor(x / lx)
+        y -= ly * np.floor(y / ly)
+        best = v
+        best_r2 = np.inf
+        for k in range(d_off[nd], nm):
+            u = members[k]
+            if vert_deg[u] == 0:
+                continue
+            dx = min_image(pos[u, 0] - x, lx)
+            dy = min_image(pos[u, 1] - y, ly)
+            if dx * dx + dy * dy < best_r2:
+                best_r2 = dx * dx + dy * dy
+                best = u
+        total = 0.0
+        n_al = 0
+        for k in range(layer_off[v, 0], layer_off[v, 3]):
+            c = near[k]
+            if np.isnan(psi[c]):
+                continue
+            dx = min_image(centre[c, 0] - x, lx)
+            dy = min_image(centre[c, 1] - y, ly)
+            if dx * dx + dy * dy == 0.0:
+                continue
+            total += np.cos(2.0 * (psi[c] - np.arctan2(dy, dx)))
+            n_al += 1
+        d_q2[nd] = q2[v]
+        d_x[nd] = x
+        d_y[nd] = y
+        d_align[nd] = total / n_al if n_al else 0.0
+        d_core[nd] = best
+        nd += 1
+        d_off[nd] = nm
+    return (d_q2[:nd], d_x[:nd], d_y[:nd], d_align[:nd], d_core[:nd], d_off[:nd + 1],
+            members[:nm])
+
+
+def _inputs(sim, directors):
+    geom = sim.geometry()
+    return geom, director_angles(sim, directors, geom), tables_for(sim.tissue)
+
+
+def ring_charges(sim, directors=None) -> np.ndarray:
+    """The paper's charge at every vertex slot (0 for free slots), before merging."""
+    geom, psi, tab = _inputs(sim, directors)
+    t = sim.tissue
+    q2 = np.zeros(len(t.vertex_he), np.int64)
+    _ring_charges(t.pos, t.box, geom.centre, psi, t.vertex_he, tab.layer_off, tab.near_cells, q2)
+    return q2 / 2.0
+
+
+def fine_charges(sim, directors=None) -> np.ndarray:
+    """Exact fine-grained charge at every vertex slot (three-cell loops); sums to zero."""
+    t = sim.tissue
+    psi = director_angles(sim, directors)
+    tab = tables_for(t)
+    q2 = np.zeros(len(t.vertex_he), np.int64)
+    _fine_charges(t.vertex_he, tab.vert_cells, tab.vert_deg, psi, q2)
+    return q2 / 2.0
+
+
+def defects(sim, directors=None) -> list:
+    """Merged defects of the paper's finder (every charge), as ``Defect`` records.
+
+    ``directors`` (optional): an explicit per-cell field, (nc,) angles with NaN for none or
+    (nc, 2) nematic pairs, instead of the cells' own gyration directors.
+    """
+    geom, psi, tab = _inputs(sim, directors)
+    t = sim.tissue
+    q2 = np.zeros(len(t.vertex_he), np.int64)
+    _ring_charges(t.pos, t.box, geom.centre, psi, t.vertex_he, tab.layer_off, tab.near_cells, q2)
+    d_q2, d_x, d_y, d_al, d_core, d_off, members = _merge(
+        q2, t.pos, t.box, geom.centre, psi, tab.layer_off, tab.near_cells, tab.cell_vert_off,
+        tab.cell_vert, tab.vert_deg)
+    out = []
+    for k in range(len(d_q2)):
+        charge = d_q2[k] / 2.0
+        core = d_core[k]
+        kind = ("vortex" if d_al[k] < 0 else "aster") if d_q2[k] == 2 else None
+        out.append(Defect(charge, float(d_x[k]), float(d_y[k]), kind,
+                          tab.vert_cells[core, :tab.vert_deg[core]].copy(),
+                          members[d_off[k]:d_off[k + 1]].copy(), float(d_al[k])))
+    return out
+
+
+def total_charge(found) -> float:
+    """Sum of the charges of a list of ``Defect`` records."""
+    return float(sum(d.charge for d in found))

@@ -1,0 +1,45 @@
+"""Nematic order S = <cos 2 beta> over adjacent cell pairs (one pair per live junction).
+
+With unit nematics n_c = (cos 2psi_c, sin 2psi_c), cos 2 beta_{c,c'} = n_c . n_c', so S needs no
+trigonometry. Pairs with a director-less cell are left out (MODEL.md); S is NaN if none is left.
+"""
+import numpy as np
+from numba import njit
+
+from .fields import director_angles
+
+
+@njit(cache=True)
+def _pair_order(he_cell, junction_alive, nematic):
+    total = 0.0
+    n = 0
+    for j in range(junction_alive.shape[0]):
+        if junction_alive[j] == 0:
+            continue
+        a = he_cell[2 * j]
+        b = he_cell[2 * j + 1]
+        ax = nematic[a, 0]
+        ay = nematic[a, 1]
+        bx = nematic[b, 0]
+        by = nematic[b, 1]
+        if (ax == 0.0 and ay == 0.0) or (bx == 0.0 and by == 0.0):
+            continue
+        total += ax * bx + ay * by
+        n += 1
+    return total, n
+
+
+def _nematic(sim, directors):
+    if directors is None:
+        return sim.geometry().director
+    psi = director_angles(sim, directors)
+    out = np.column_stack([np.cos(2 * psi), np.sin(2 * psi)])
+    out[np.isnan(psi)] = 0.0
+    return out
+
+
+def nematic_order(sim, directors=None) -> float:
+    """S = <cos 2 beta> over neighbouring cells; ``directors`` overrides the cells' own field."""
+    t = sim.tissue
+    total, n = _pair_order(t.he_cell, t.junction_alive, _nematic(sim, directors))
+    return total / n if n else float("nan")
