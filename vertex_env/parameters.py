@@ -14,6 +14,10 @@ BAD_CELL = 2       # a cell area is NaN/inf or not positive (inverted cell)
 BAD_TENSION = 3    # a junction tension is NaN/inf
 LOG_FULL = 4       # the T1 log is nearly full; the caller drains it and goes on
 BAD_TOPOLOGY = 5   # a T1 operation found a configuration it cannot handle
+STEP_UNDERFLOW = 6  # the adaptive scheme could not meet its tolerance with any step size
+
+# the integrator's code sits in bits 12..15 of the flags
+INTEGRATOR_SHIFT = 12
 
 STATUS_TEXT = {
     OK: "ok",
@@ -22,4 +26,5 @@ STATUS_TEXT = {
     BAD_TENSION: "a junction tension became non-finite",
     LOG_FULL: "the T1 event log is full",
     BAD_TOPOLOGY: "a T1 transition met a configuration it cannot resolve",
+    STEP_UNDERFLOW: "the adaptive step size fell below 1e-12 dt without meeting the tolerance",
 }

@@ -118,7 +118,7 @@ class Scene:
 
     @property
     def flags(self) -> int:
-        return flags_for(self.effects)
+        return flags_for(self.effects) | (INTEGRATORS.index(self.integrator) << P.INTEGRATOR_SHIFT)
 
     def has(self, effect: str) -> bool:
         return effect in self.effects

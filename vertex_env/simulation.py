@@ -121,6 +121,7 @@ class Simulation:
                                      "cell table holds")
         if fresh:
             tissue.zeta[:] = scene.zeta
+            tissue.clock[1] = scene.dt
             status = self._geometry()
             if status != P.OK:
                 raise InvalidTilingError(self._status_message(status, "the tiling given"))
@@ -154,10 +155,16 @@ class Simulation:
         return int(self._tissue.counters[COUNTER_STEP])
 
     def run(self, duration: float, progress: bool = False) -> "Simulation":
-        """Advance simulated time by ``duration`` (a whole number of time steps)."""
+        """Advance simulated time by ``duration``.
+
+        Fixed-step schemes need a whole number of steps; the adaptive scheme lands on the end
+        time exactly (its last step is clipped), so the end of a run is a step boundary.
+        """
         duration = float(duration)
         if not np.isfinite(duration) or duration < 0:
             raise ValueError(f"duration must be a finite number >= 0, got {duration}")
+        if self.scene.integrator == "adaptive":
+            return self._advance(np.iinfo(np.int64).max, self.t + duration, progress, duration)
         n = int(round(duration / self.scene.dt))
         if abs(n * self.scene.dt - duration) > 1e-9 * max(1.0, duration):
             raise ValueError(f"duration {duration} is not a whole number of steps of dt = "
@@ -165,25 +172,33 @@ class Simulation:
         return self.step(n, progress=progress)
 
     def step(self, n: int = 1, progress: bool = False) -> "Simulation":
-        """Advance ``n`` time steps."""
+        """Advance ``n`` time steps (accepted steps, for the adaptive scheme)."""
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ValueError(f"n must be a whole number >= 0, got {n!r}")
+        return self._advance(int(n), np.inf, progress, None)
+
+    def _advance(self, n, t_end, progress, duration):
         bar = None
         if progress:
             from tqdm.auto import tqdm
 
-            bar = tqdm(total=int(n), unit="step", desc="vertex_env", leave=False)
-        left = int(n)
+            total = duration if duration is not None else n
+            bar = tqdm(total=total, unit="t" if duration is not None else "step",
+                       desc="vertex_env", leave=False)
+        left = n
+        t_start = self.t
         try:
             while left > 0:
                 status, done = advance(self._tissue, self._geom, self._work, self._params,
-                                       self._flags, min(left, self.chunk_steps))
+                                       self._flags, min(left, self.chunk_steps), t_end)
                 self._drain_events()
                 left -= done
                 if bar is not None:
-                    bar.update(done)
+                    bar.update(done if duration is None else self.t - t_start - bar.n)
                 if status not in (P.OK, P.LOG_FULL):
                     raise self._instability(status)
+                if done == 0 and status == P.OK:
+                    break  # the adaptive scheme reached t_end
         finally:
             if bar is not None:
                 bar.close()
@@ -212,8 +227,12 @@ class Simulation:
         elif status in (P.BAD_EDGE, P.BAD_TENSION):
             junctions = (index,)
             cells = (int(self._tissue.he_cell[2 * index]), int(self._tissue.he_cell[2 * index + 1]))
-        remedy = ("use a smaller dt" if status != P.BAD_TOPOLOGY else
-                  "report this tiling: the T1 rule met a configuration it cannot resolve")
+        if status == P.BAD_TOPOLOGY:
+            remedy = "report this tiling: the T1 rule met a configuration it cannot resolve"
+        elif self.scene.integrator == "adaptive":
+            remedy = "loosen the tolerance or lower dt (the largest step)"
+        else:
+            remedy = "use a smaller dt, or integrator='adaptive'"
         msg = (f"step {self.steps} (t = {self.t:.6g}): {P.STATUS_TEXT.get(status, status)}; "
                f"cells {list(cells)}, junctions {list(junctions)}. The simulation keeps the last "
                f"good state (t = {self.t:.6g}); save() it to inspect. Remedy: {remedy} "

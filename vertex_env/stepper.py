@@ -22,16 +22,19 @@ from . import t1
 from .effects import N_CALL_COUNTERS, SHAPE_TENSION, T1
 from .effects.compose import evaluate_rates, geometry
 from .geometry import rebuild_cell_row
-from .integrators import NEEDS_WRAP, euler_update
+from .integrators import (ADAPTIVE, EULER, MAX_STAGES, NEEDS_WRAP, adaptive_update, euler_update,
+                          fixed_rk_update)
 from .mesh.halfedge import COUNTER_EVENTS, COUNTER_STEP, wrap_vertices
-from .parameters import BAD_TENSION, BAD_TOPOLOGY, LOG_FULL, OK
+from .parameters import BAD_TENSION, BAD_TOPOLOGY, INTEGRATOR_SHIFT, LOG_FULL, OK
 
 WORK_FIELDS = ("force", "tension_rate", "de_da", "de_dp", "zeta_director", "pos_prev",
-               "tension_prev", "saved", "status", "candidates", "touched", "calls")
+               "tension_prev", "saved", "status", "candidates", "touched", "calls", "stage_pos",
+               "stage_tension", "k_pos", "k_tension")
 Work = namedtuple("Work", WORK_FIELDS)
 Work.__doc__ = """Scratch space of the step loop: forces, rates, per-cell force terms, the last good state (for roll-back),
 ``status`` = [a vertex left the box], T1 candidates, per-vertex change stamps, and ``calls``,
-how many times each effect was evaluated (tests use it to show disabled effects cost nothing)."""
+how many times each effect was evaluated (tests use it to show disabled effects cost nothing),
+and the stage buffers of the Runge-Kutta schemes."""
 
 
 def allocate_work(nv: int, nj: int, nc: int) -> Work:
@@ -39,7 +42,9 @@ def allocate_work(nv: int, nj: int, nc: int) -> Work:
         force=np.zeros((nv, 2)), tension_rate=np.zeros(nj), de_da=np.zeros(nc),
         de_dp=np.zeros(nc), zeta_director=np.zeros((nc, 2)), pos_prev=np.zeros((nv, 2)),
         tension_prev=np.zeros(nj), saved=np.zeros(2), status=np.ones(1, np.int64), candidates=np.zeros(nj, np.int64), touched=np.full(nv, -1, np.int64),
-        calls=np.zeros(N_CALL_COUNTERS, np.int64),
+        calls=np.zeros(N_CALL_COUNTERS, np.int64), stage_pos=np.zeros((nv, 2)),
+        stage_tension=np.zeros(nj), k_pos=np.zeros((MAX_STAGES, nv, 2)),
+        k_tension=np.zeros((MAX_STAGES, nj)),
     )
 
 
@@ -76,12 +81,16 @@ def rollback(tissue, work):
 
 
 @kernel
-def advance(tissue, geom, work, params, flags, nsteps):
-    """Run up to ``nsteps`` steps. Returns (status, steps committed)."""
+def advance(tissue, geom, work, params, flags, nsteps, t_end):
+    """Run up to ``nsteps`` steps, stopping at time ``t_end`` (adaptive scheme; fixed-step
+    schemes take whole steps and ignore it). Returns (status, steps committed)."""
+    scheme = (flags >> INTEGRATOR_SHIFT) & 15
     log_limit = tissue.events.shape[0] - tissue.pos.shape[0] - 1
     done = 0
     stopped = OK
     for s in range(nsteps):
+        if scheme == ADAPTIVE and tissue.clock[0] >= t_end - 1e-12 * max(1.0, abs(t_end)):
+            break
         status = validate(tissue, geom, work, params, flags)
         if status != OK:
             if s > 0:
@@ -101,9 +110,19 @@ def advance(tissue, geom, work, params, flags, nsteps):
                 status = geometry(tissue, tissue.pos, geom, work, params, flags)
                 if status != OK:
                     return status, s
-        evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.force,
-                       work.tension_rate)
-        euler_update(tissue, work, params)
+        if scheme == EULER:
+            evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.force,
+                           work.tension_rate)
+            euler_update(tissue, work, params)
+        else:
+            evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.k_pos[0],
+                           work.k_tension[0])
+            if scheme == ADAPTIVE:
+                status = adaptive_update(tissue, geom, work, params, flags, t_end)
+            else:
+                status = fixed_rk_update(tissue, geom, work, params, flags, scheme)
+            if status != OK:
+                return status, s
         done = s + 1
         if tissue.counters[COUNTER_EVENTS] > log_limit:
             stopped = LOG_FULL

@@ -33,7 +33,7 @@ Junctions (``nj`` rows): ``junction_alive[j]`` 1 or 0 (a slot freed by a merge);
 
 Cells (``nc`` rows): ``cell_he[c]`` one half-edge of the cell; ``zeta[c]`` its activity.
 
-Book-keeping: ``box`` (Lx, Ly); ``clock`` = [t]; ``counters`` int64 = [step, n_events,
+Book-keeping: ``box`` (Lx, Ly); ``clock`` = [t, next step of the adaptive scheme]; ``counters`` int64 = [step, n_events,
 n_free_vertices, n_free_junctions, n_holds]; ``free_vertices`` / ``free_junctions`` the free
 slots (first ``counters[2]`` / ``counters[3]`` entries); ``holds`` the four-fold vertices
 (first ``counters[4]`` entries); ``events[k, :]`` the T1 log = (time, kind 1 merge / 2 resolve,
@@ -87,7 +87,7 @@ def allocate(nv: int, nj: int, nc: int, box) -> Tissue:
         cell_he=np.full(nc, -1, np.int64),
         zeta=np.zeros(nc, np.float64),
         box=np.asarray(box, np.float64).copy(),
-        clock=np.zeros(1, np.float64),
+        clock=np.zeros(2, np.float64),
         counters=np.zeros(5, np.int64),
         free_vertices=np.full(nv, -1, np.int64),
         free_junctions=np.full(nj, -1, np.int64),

@@ -65,7 +65,12 @@ def _pseudo_angle(dx, dy):
 
 @njit(cache=True)
 def _ring_charges(pos, box, centre, psi, vertex_he, layer_off, near, q2):
-    """Twice the paper's charge at every vertex (distance-3 ring, director-less cells skipped)."""
+    """Twice the paper's charge at every vertex (distance-3 ring, director-less cells skipped).
+
+    Each ring only needs its cyclic counter-clockwise order, so the ring is checked for being
+    cyclically sorted by angle and re-sorted only if not; the sorted order is written back into
+    ``near`` (the cached table), which makes the next call's check pass in O(ring) time.
+    """
     lx = box[0]
     ly = box[1]
     ilx = 1.0 / lx
@@ -75,35 +80,53 @@ def _ring_charges(pos, box, centre, psi, vertex_he, layer_off, near, q2):
     for v in range(vertex_he.shape[0]):
         size = max(size, layer_off[v, 3] - layer_off[v, 2])
     key = np.empty(size)
-    val = np.empty(size)
     for v in range(vertex_he.shape[0]):
         q2[v] = 0
         if vertex_he[v] < 0:
             continue
-        px = pos[v, 0]
-        py = pos[v, 1]
-        m = 0
-        for k in range(layer_off[v, 2], layer_off[v, 3]):
-            c = near[k]
-            p = psi[c]
-            if np.isnan(p):
-                continue
-            dx = centre[c, 0] - px
-            dy = centre[c, 1] - py
-            a = _pseudo_angle(dx - lx * np.rint(dx * ilx), dy - ly * np.rint(dy * ily))
-            i = m
-            while i > 0 and key[i - 1] > a:  # insertion sort, rings are ~15 cells
-                key[i] = key[i - 1]
-                val[i] = val[i - 1]
-                i -= 1
-            key[i] = a
-            val[i] = p
-            m += 1
+        s = layer_off[v, 2]
+        m = layer_off[v, 3] - s
         if m < 3:
             continue
-        turns = np.rint((val[0] - val[m - 1]) * ipi)
-        for i in range(m - 1):
-            turns += np.rint((val[i + 1] - val[i]) * ipi)
+        px = pos[v, 0]
+        py = pos[v, 1]
+        for k in range(m):
+            c = near[s + k]
+            dx = centre[c, 0] - px
+            dy = centre[c, 1] - py
+            key[k] = _pseudo_angle(dx - lx * np.rint(dx * ilx), dy - ly * np.rint(dy * ily))
+        descents = 1 if key[0] < key[m - 1] else 0
+        for k in range(m - 1):
+            if key[k + 1] < key[k]:
+                descents += 1
+        if descents > 1:
+            for k in range(1, m):  # insertion sort of the ring by angle
+                a = key[k]
+                c = near[s + k]
+                i = k
+                while i > 0 and key[i - 1] > a:
+                    key[i] = key[i - 1]
+                    near[s + i] = near[s + i - 1]
+                    i -= 1
+                key[i] = a
+                near[s + i] = c
+        n = 0
+        first = 0.0
+        last = 0.0
+        turns = 0.0
+        for k in range(m):
+            p = psi[near[s + k]]
+            if np.isnan(p):
+                continue
+            if n == 0:
+                first = p
+            else:
+                turns += np.rint((p - last) * ipi)
+            last = p
+            n += 1
+        if n < 3:
+            continue
+        turns += np.rint((first - last) * ipi)
         q2[v] = -int(turns)
 
 
@@ -128,28 +151,21 @@ def _fine_charges(vertex_he, vert_cells, vert_deg, psi, q2):
 
 
 @njit(cache=True)
-def _merge(q2, pos, box, centre, psi, layer_off, near, cell_vert_off, cell_vert, vert_deg):
+def _merge(q2, pos, box, centre, psi, layer_off, near, near_vert_off, near_vert, vert_deg):
     """Group same-charge vertices within three cells, densest first (see module docstring)."""
     lx = box[0]
     ly = box[1]
     nv = q2.shape[0]
     charged = np.flatnonzero(q2 != 0)
     nq = charged.shape[0]
-    stamp = np.full(nv, -1, np.int64)
-    tick = 0
     density = np.zeros(nq, np.int64)
     for i in range(nq):
         v = charged[i]
-        tick += 1
+        qv = q2[v]
         n = 0
-        for k in range(layer_off[v, 0], layer_off[v, 3]):
-            c = near[k]
-            for m in range(cell_vert_off[c], cell_vert_off[c + 1]):
-                u = cell_vert[m]
-                if stamp[u] != tick:
-                    stamp[u] = tick
-                    if q2[u] == q2[v]:
-                        n += 1
+        for k in range(near_vert_off[v], near_vert_off[v + 1]):
+            if q2[near_vert[k]] == qv:
+                n += 1
         density[i] = n
     order = np.argsort(-density, kind="mergesort")
     label = np.full(nv, -1, np.int64)
@@ -158,6 +174,7 @@ def _merge(q2, pos, box, centre, psi, layer_off, near, cell_vert_off, cell_vert,
     d_y = np.zeros(nq)
     d_align = np.zeros(nq)
     d_core = np.zeros(nq, np.int64)
+    d_seed = np.zeros(nq, np.int64)
     d_off = np.zeros(nq + 1, np.int64)
     members = np.zeros(nq, np.int64)
     nd = 0
@@ -166,26 +183,20 @@ def _merge(q2, pos, box, centre, psi, layer_off, near, cell_vert_off, cell_vert,
         v = charged[order[i]]
         if label[v] >= 0:
             continue
+        qv = q2[v]
         label[v] = nd
         members[nm] = v
         nm += 1
         sx = 0.0
         sy = 0.0
-        tick += 1
-        stamp[v] = tick
-        for k in range(layer_off[v, 0], layer_off[v, 3]):
-            c = near[k]
-            for m in range(cell_vert_off[c], cell_vert_off[c + 1]):
-                u = cell_vert[m]
-                if stamp[u] == tick:
-                    continue
-                stamp[u] = tick
-                if q2[u] == q2[v] and label[u] < 0:
-                    label[u] = nd
-                    members[nm] = u
-                    nm += 1
-                    sx += min_image(pos[u, 0] - pos[v, 0], lx)
-                    sy += min_image(pos[u, 1] - pos[v, 1], ly)
+        for k in range(near_vert_off[v], near_vert_off[v + 1]):
+            u = near_vert[k]
+            if q2[u] == qv and label[u] < 0:
+                label[u] = nd
+                members[nm] = u
+                nm += 1
+                sx += min_image(pos[u, 0] - pos[v, 0], lx)
+                sy += min_image(pos[u, 1] - pos[v, 1], ly)
         count = nm - d_off[nd]
         x = pos[v, 0] + sx / count
         y = pos[v, 1] + sy / count
@@ -195,34 +206,41 @@ def _merge(q2, pos, box, centre, psi, layer_off, near, cell_vert_off, cell_vert,
         best_r2 = np.inf
         for k in range(d_off[nd], nm):
             u = members[k]
-            if vert_deg[u] == 0:
-                continue
             dx = min_image(pos[u, 0] - x, lx)
             dy = min_image(pos[u, 1] - y, ly)
             if dx * dx + dy * dy < best_r2:
                 best_r2 = dx * dx + dy * dy
                 best = u
-        total = 0.0
-        n_al = 0
-        for k in range(layer_off[v, 0], layer_off[v, 3]):
-            c = near[k]
-            if np.isnan(psi[c]):
-                continue
-            dx = min_image(centre[c, 0] - x, lx)
-            dy = min_image(centre[c, 1] - y, ly)
-            if dx * dx + dy * dy == 0.0:
-                continue
-            total += np.cos(2.0 * (psi[c] - np.arctan2(dy, dx)))
-            n_al += 1
-        d_q2[nd] = q2[v]
+        d_q2[nd] = qv
         d_x[nd] = x
         d_y[nd] = y
-        d_align[nd] = total / n_al if n_al else 0.0
+        d_align[nd] = _alignment(x, y, lx, ly, centre, psi, near, layer_off[v, 0], layer_off[v, 3])
         d_core[nd] = best
+        d_seed[nd] = v
         nd += 1
         d_off[nd] = nm
-    return (d_q2[:nd], d_x[:nd], d_y[:nd], d_align[:nd], d_core[:nd], d_off[:nd + 1],
-            members[:nm])
+    return (d_q2[:nd], d_x[:nd], d_y[:nd], d_align[:nd], d_core[:nd], d_seed[:nd],
+            d_off[:nd + 1], members[:nm])
+
+
+@njit(cache=True)
+def _alignment(x, y, lx, ly, centre, psi, near, start, stop):
+    """Mean cos 2(psi_c - theta_c) over near[start:stop]; theta_c = angle from (x, y) to c."""
+    total = 0.0
+    n = 0
+    for k in range(start, stop):
+        c = near[k]
+        if np.isnan(psi[c]):
+            continue
+        dx = min_image(centre[c, 0] - x, lx)
+        dy = min_image(centre[c, 1] - y, ly)
+        r2 = dx * dx + dy * dy
+        if r2 == 0.0:
+            continue
+        # cos 2(psi - theta) = cos 2psi cos 2theta + sin 2psi sin 2theta
+        total += (np.cos(2.0 * psi[c]) * (dx * dx - dy * dy) + np.sin(2.0 * psi[c]) * 2.0 * dx * dy) / r2
+        n += 1
+    return total / n if n else 0.0
 
 
 def _inputs(sim, directors):
@@ -259,9 +277,9 @@ def defects(sim, directors=None) -> list:
     t = sim.tissue
     q2 = np.zeros(len(t.vertex_he), np.int64)
     _ring_charges(t.pos, t.box, geom.centre, psi, t.vertex_he, tab.layer_off, tab.near_cells, q2)
-    d_q2, d_x, d_y, d_al, d_core, d_off, members = _merge(
-        q2, t.pos, t.box, geom.centre, psi, tab.layer_off, tab.near_cells, tab.cell_vert_off,
-        tab.cell_vert, tab.vert_deg)
+    d_q2, d_x, d_y, d_al, d_core, d_seed, d_off, members = _merge(
+        q2, t.pos, t.box, geom.centre, psi, tab.layer_off, tab.near_cells, tab.near_vert_off,
+        tab.near_vert, tab.vert_deg)
     out = []
     for k in range(len(d_q2)):
         charge = d_q2[k] / 2.0

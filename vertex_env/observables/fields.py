@@ -9,6 +9,9 @@ import numpy as np
 from numba import njit
 
 
+INV_PI = 1.0 / np.pi
+
+
 @njit(cache=True)
 def nematic_to_angle(director):
     """psi = atan2(sin 2psi, cos 2psi) / 2 per cell; NaN where the pair is (0, 0)."""
@@ -37,7 +40,7 @@ def half_turns(dpsi):
     (rint rounds half to even), so the wrapped difference of (a, b) is minus that of (b, a),
     which makes loop sums cancel exactly pair by pair.
     """
-    return np.rint(dpsi / np.pi)
+    return np.rint(dpsi * INV_PI)
 
 
 def director_angles(sim, directors=None, geometry=None) -> np.ndarray:

@@ -31,20 +31,27 @@ _CACHE_SIZE = 16
 
 
 @njit(cache=True)
+def _fold(h, arr, salt):
+    """Add a position-weighted hash of ``arr``; the terms are independent so the loop pipelines."""
+    w = np.int64(salt)
+    acc = np.int64(0)
+    for i in range(arr.shape[0]):
+        x = (arr[i] + np.int64(0x5BD1E995)) * np.int64(-7046029254386353131)
+        acc += (x ^ (x >> 29)) * w
+        w += np.int64(-4658895280553007687)
+    return (h ^ acc) * np.int64(1099511628211)
+
+
+@njit(cache=True)
 def topology_fingerprint(he_origin, he_next, he_cell, vertex_he, cell_he, junction_alive):
-    """A 64-bit polynomial hash (wrapping int64) of the connectivity, not of the positions."""
+    """A 64-bit hash (wrapping int64 arithmetic) of the connectivity, not of the positions."""
     h = np.int64(1469598103934665603)
-    p = np.int64(1099511628211)
-    for i in range(he_origin.shape[0]):
-        h = (h ^ he_origin[i]) * p
-        h = (h ^ he_next[i]) * p
-        h = (h ^ he_cell[i]) * p
-    for v in range(vertex_he.shape[0]):
-        h = (h ^ vertex_he[v]) * p
-    for c in range(cell_he.shape[0]):
-        h = (h ^ cell_he[c]) * p
-    for j in range(junction_alive.shape[0]):
-        h = (h ^ junction_alive[j]) * p
+    h = _fold(h, he_origin, 1)
+    h = _fold(h, he_next, 3)
+    h = _fold(h, he_cell, 5)
+    h = _fold(h, vertex_he, 7)
+    h = _fold(h, cell_he, 9)
+    h = _fold(h, junction_alive, 11)
     return h
 
 
