@@ -5,7 +5,8 @@ Two scenes: ``passive`` (effects area and perimeter: the passive vertex model, n
 For each scene and size the tissue is built, warmed up (the first call compiles or loads the
 numba kernels, and the first steps relax the initial lattice), then stepped ``repeats`` times for
 about ``seconds / repeats`` each; the reported rate is the median. Everything runs on one thread
-of the calling process.
+of the calling process. Both wall-clock and CPU-time rates are measured: on a machine that other
+work keeps busy, the CPU-time rate is the closer measure of what one free core does.
 """
 from __future__ import annotations
 
@@ -32,7 +33,9 @@ class BenchRow:
     nx: int
     ny: int
     cells: int
-    steps_per_s: float  # median over repeats
+    steps_per_s: float  # median over repeats, by the chosen clock
+    wall_steps_per_s: float  # median by wall-clock time
+    cpu_steps_per_s: float  # median by this process's CPU time (less sensitive to a busy machine)
     ns_per_cell_step: float
     ratio_to_ref: float  # per-cell cost relative to the reference size of the same scene
     repeats: int
@@ -41,32 +44,41 @@ class BenchRow:
 
 
 def _timed(sim, n):
-    t0 = time.perf_counter()
+    """(wall seconds, CPU seconds) of ``n`` steps."""
+    t0, c0 = time.perf_counter(), time.process_time()
     sim.step(n)
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
 
 
 def bench_one(scene: Scene, repeats: int = 5, seconds: float = 2.0, warmup_steps: int = 200):
     """Median steps/s of ``scene`` over ``repeats`` timings of about ``seconds/repeats`` each.
 
-    Returns ``(median_rate, steps_per_repeat, t1_events_during_timing)``.
+    Returns ``(median_wall_rate, median_cpu_rate, steps_per_repeat, t1_events_during_timing)``.
     """
     sim = Simulation(scene)
     sim.step(1)  # compile or load the kernels
     sim.step(warmup_steps)
     # calibrate the steps per repeat from a short timing
     probe = max(10, warmup_steps // 4)
-    elapsed = _timed(sim, probe)
+    elapsed, _ = _timed(sim, probe)
     rate = probe / max(elapsed, 1e-9)
     n = max(10, int(rate * seconds / max(repeats, 1)))
     t1_before = len(sim.t1_events)
-    rates = [n / _timed(sim, n) for _ in range(max(repeats, 1))]
-    return statistics.median(rates), n, len(sim.t1_events) - t1_before
+    times = [_timed(sim, n) for _ in range(max(repeats, 1))]
+    wall = statistics.median(n / max(w, 1e-12) for w, _ in times)
+    cpu = statistics.median(n / max(c, 1e-12) for _, c in times)
+    return wall, cpu, n, len(sim.t1_events) - t1_before
 
 
 def run_bench(sizes=DEFAULT_SIZES, scenes=("passive", "full"), repeats=5, seconds=2.0,
-              warmup_steps=200, progress=None):
-    """Benchmark every scene at every size; returns a list of ``BenchRow``."""
+              warmup_steps=200, progress=None, clock="wall"):
+    """Benchmark every scene at every size; returns a list of ``BenchRow``.
+
+    ``clock`` ("wall" or "cpu") picks the rate that ``steps_per_s``, the cost per cell and the
+    ratio use; both rates are kept in every row.
+    """
+    if clock not in ("wall", "cpu"):
+        raise ValueError(f"clock must be 'wall' or 'cpu', got {clock!r}")
     rows = []
     for name in scenes:
         if name not in SCENES:
@@ -74,10 +86,12 @@ def run_bench(sizes=DEFAULT_SIZES, scenes=("passive", "full"), repeats=5, second
         scene_rows = []
         for n in sizes:
             scene = Scene(nx=int(n), ny=int(n), **SCENES[name])
-            rate, steps, t1s = bench_one(scene, repeats=repeats, seconds=seconds,
-                                         warmup_steps=warmup_steps)
+            wall, cpu, steps, t1s = bench_one(scene, repeats=repeats, seconds=seconds,
+                                              warmup_steps=warmup_steps)
+            rate = wall if clock == "wall" else cpu
             cells = scene.n_cells
             row = BenchRow(scene=name, nx=scene.nx, ny=scene.ny, cells=cells, steps_per_s=rate,
+                           wall_steps_per_s=wall, cpu_steps_per_s=cpu,
                            ns_per_cell_step=1e9 / (rate * cells), ratio_to_ref=float("nan"),
                            repeats=repeats, steps_per_repeat=steps, t1_events=t1s)
             scene_rows.append(row)
@@ -96,20 +110,22 @@ def reference_label(rows) -> str:
     return f"{ref}x{ref}"
 
 
-HEADER = ("scene", "size", "cells", "steps/s", "ns/cell/step", "per-cell cost vs {ref}", "T1s")
+HEADER = ("scene", "size", "cells", "steps/s (wall)", "steps/s (cpu)", "ns/cell/step ({clock})",
+          "per-cell cost vs {ref}", "T1s timed")
 
 
-def _cells(rows):
+def _cells(rows, clock="wall"):
     ref = reference_label(rows)
-    header = [h.format(ref=ref) for h in HEADER]
-    body = [[r.scene, f"{r.nx}x{r.ny}", str(r.cells), f"{r.steps_per_s:,.0f}",
-             f"{r.ns_per_cell_step:.1f}", f"{r.ratio_to_ref:.2f}", str(r.t1_events)]
+    header = [h.format(ref=ref, clock=clock) for h in HEADER]
+    body = [[r.scene, f"{r.nx}x{r.ny}", str(r.cells), f"{r.wall_steps_per_s:,.0f}",
+             f"{r.cpu_steps_per_s:,.0f}", f"{r.ns_per_cell_step:.1f}", f"{r.ratio_to_ref:.2f}",
+             str(r.t1_events)]
             for r in rows]
     return header, body
 
 
-def format_table(rows) -> str:
-    header, body = _cells(rows)
+def format_table(rows, clock="wall") -> str:
+    header, body = _cells(rows, clock)
     widths = [max(len(x) for x in col) for col in zip(header, *body)]
     lines = ["  ".join(h.rjust(w) for h, w in zip(header, widths)),
              "  ".join("-" * w for w in widths)]
@@ -117,8 +133,8 @@ def format_table(rows) -> str:
     return "\n".join(lines)
 
 
-def format_markdown(rows) -> str:
-    header, body = _cells(rows)
+def format_markdown(rows, clock="wall") -> str:
+    header, body = _cells(rows, clock)
     lines = ["| " + " | ".join(header) + " |",
              "|" + "|".join("---" if i < 2 else "---:" for i in range(len(header))) + "|"]
     lines += ["| " + " | ".join(line) + " |" for line in body]

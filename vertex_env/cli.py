@@ -211,18 +211,20 @@ def cmd_bench(args) -> int:
             return 2
 
     def progress(row):
-        print(f"  {row.scene:>7} {row.nx}x{row.ny}: {row.steps_per_s:,.0f} steps/s",
+        print(f"  {row.scene:>7} {row.nx}x{row.ny}: {row.wall_steps_per_s:,.0f} steps/s wall, "
+              f"{row.cpu_steps_per_s:,.0f} steps/s cpu",
               file=sys.stderr, flush=True)
 
     print(f"vertex-env bench: sizes {args.sizes}, scenes {scenes}, median of {args.repeats} "
           f"repeats of ~{args.seconds / args.repeats:.2f} s each (one thread)", file=sys.stderr,
           flush=True)
     rows = bench.run_bench(sizes=args.sizes, scenes=scenes, repeats=args.repeats,
-                           seconds=args.seconds, warmup_steps=args.warmup, progress=progress)
+                           seconds=args.seconds, warmup_steps=args.warmup, progress=progress,
+                           clock=args.clock)
     if args.markdown:
-        print(bench.format_markdown(rows))
+        print(bench.format_markdown(rows, args.clock))
     else:
-        print(bench.format_table(rows))
+        print(bench.format_table(rows, args.clock))
     if args.csv:
         path = Path(args.csv)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -274,6 +276,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--seconds", type=float, default=2.0,
                        help="stepping time per scene and size, split over the repeats (default 2)")
     bench.add_argument("--warmup", type=int, default=200, help="untimed steps first (default 200)")
+    bench.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                       help="clock behind ns/cell/step and the ratio (default wall; cpu is the "
+                            "process's CPU time, steadier on a busy machine)")
     bench.add_argument("--markdown", action="store_true", help="print a markdown table")
     bench.add_argument("--csv", metavar="PATH", help="also write the rows as CSV to PATH")
     bench.set_defaults(func=cmd_bench)
