@@ -68,41 +68,33 @@ def euler_update(tissue, work, params):
 
 
 @kernel
-def combine(tissue, work, a, stage, dt, out_pos, out_tension):
+def combine(pos, tension, k_pos, k_tension, a, stage, dt, out_pos, out_tension):
     """out = state + dt * sum_m a[stage, m] k_m over the stages m < stage."""
-    out_pos[:, :] = tissue.pos
-    out_tension[:] = tissue.tension
+    out_pos[:, :] = pos
+    out_tension[:] = tension
     for m in range(stage):
         w = dt * a[stage, m]
         if w == 0.0:
             continue
-        kp = work.k_pos[m]
-        kt = work.k_tension[m]
         for v in range(out_pos.shape[0]):
-            out_pos[v, 0] += w * kp[v, 0]
-            out_pos[v, 1] += w * kp[v, 1]
+            out_pos[v, 0] += w * k_pos[m, v, 0]
+            out_pos[v, 1] += w * k_pos[m, v, 1]
         for j in range(out_tension.shape[0]):
-            out_tension[j] += w * kt[j]
-
-
-@kernel
-def stage_rates(tissue, geom, work, params, flags, pos, tension, m):
-    status = geometry(tissue, pos, geom, work, params, flags)
-    if status != OK:
-        return status
-    evaluate_rates(tissue, geom, work, params, flags, tension, work.k_pos[m], work.k_tension[m])
-    return OK
+            out_tension[j] += w * k_tension[m, j]
 
 
 @kernel
 def runge_kutta_stages(tissue, geom, work, params, flags, a, n_stages, dt):
-    """Rates of stages 1..n_stages-1 (stage 0 is already in k[0])."""
+    """Rates of stages 1..n_stages-1 (stage 0 is already in k[0]); a stage that breaks the
+    tissue stops with its status."""
     for i in range(1, n_stages):
-        combine(tissue, work, a, i, dt, work.stage_pos, work.stage_tension)
-        status = stage_rates(tissue, geom, work, params, flags, work.stage_pos,
-                             work.stage_tension, i)
+        combine(tissue.pos, tissue.tension, work.k_pos, work.k_tension, a, i, dt,
+                work.stage_pos, work.stage_tension)
+        status = geometry(tissue, work.stage_pos, geom, work, params, flags)
         if status != OK:
             return status
+        evaluate_rates(tissue, geom, work, params, flags, work.stage_tension, work.k_pos[i],
+                       work.k_tension[i])
     return OK
 
 
@@ -158,7 +150,8 @@ def fixed_rk_update(tissue, geom, work, params, flags, scheme):
     n_stages = 2 if scheme == HEUN else 4
     status = runge_kutta_stages(tissue, geom, work, params, flags, a, n_stages, dt)
     if status == OK:
-        combine(tissue, work, a, n_stages, dt, work.stage_pos, work.stage_tension)
+        combine(tissue.pos, tissue.tension, work.k_pos, work.k_tension, a, n_stages, dt,
+                work.stage_pos, work.stage_tension)
         commit(tissue, work, dt)
     return status
 
