@@ -45,13 +45,24 @@ def test_run_passive_effects_and_bad_flags(tmp_path, capsys):
         cli.main(["run", "--effects", "area,nonsense"])
 
 
+def test_run_marks_defects(tmp_path, capsys):
+    out = tmp_path / "defects"
+    assert cli.main(["run", "--nx", "8", "--ny", "8", "--t", "0.5", "--p0", "3.6", "--zeta", "-0.3",
+                     "--defects", "--out", str(out), "--no-progress"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert isinstance(summary["defects"], list)
+    assert all(d["charge"] != 0 for d in summary["defects"])
+    assert "defects" in capsys.readouterr().out
+    _png(out / "tissue.png")
+
+
 def test_bench_prints_a_table(tmp_path, capsys):
     csv_path = tmp_path / "bench.csv"
     code = cli.main(["bench", "--sizes", "8,16", "--repeats", "2", "--seconds", "0.2",
                      "--warmup", "20", "--csv", str(csv_path)])
     assert code == 0
     table = capsys.readouterr().out
-    assert "steps/s" in table and "ns/cell/step" in table
+    assert "steps/s (wall)" in table and "steps/s (cpu)" in table and "ns/cell/step" in table
     assert table.count("passive") == 2 and table.count("full") == 2
     lines = csv_path.read_text().strip().splitlines()
     assert len(lines) == 5 and lines[0].startswith("scene,nx,ny")

@@ -153,7 +153,12 @@ def cmd_run(args) -> int:
                delimiter=",", header="t,e_vm,line_tension,total,t1_count", comments="",
                fmt="%.10g")
     label = f"{scene.nx}x{scene.ny}, p0={scene.p0:g}, zeta={scene.zeta:g}"
-    tissue_png = save_tissue_figure(sim, out / "tissue.png",
+    found = None
+    if args.defects:
+        from .observables import defects as find_defects
+
+        found = [d for d in find_defects(sim) if d.charge != 0]
+    tissue_png = save_tissue_figure(sim, out / "tissue.png", defects=found,
                                     title=f"{label}, t = {sim.t:g}")
     energy_png = _energy_figure(times_a, passive, line, t1_a, out / "energy.png", label)
     geom = sim.geometry()
@@ -167,6 +172,8 @@ def cmd_run(args) -> int:
                                                       line_tension=final.line_tension,
                                                       total=final.total),
         mean_shape_index=q_mean, failed=None if failure is None else str(failure),
+        defects=None if found is None else [
+            dict(charge=float(d.charge), x=d.x, y=d.y, kind=d.kind) for d in found],
         files=dict(checkpoint=str(checkpoint), tissue=str(tissue_png), energy=str(energy_png),
                    energy_csv=str(out / "energy.csv")),
     )
@@ -177,6 +184,12 @@ def cmd_run(args) -> int:
     print(f"  T1 events    {len(sim.t1_events)}")
     print(f"  final energy e_VM = {final.passive:.6g}, sum gamma l = {final.line_tension:.6g}, "
           f"total = {final.total:.6g}  (<q> = {q_mean:.4f})")
+    if found is not None:
+        counts = {}
+        for d in found:
+            counts[float(d.charge)] = counts.get(float(d.charge), 0) + 1
+        text = ", ".join(f"{n} of charge {q:+g}" for q, n in sorted(counts.items(), reverse=True))
+        print(f"  defects      {text or 'none'} (marked on the picture)")
     print(f"  wrote        {checkpoint}, {tissue_png}, {energy_png}, {out / 'energy.csv'}, "
           f"{out / 'summary.json'}")
     if failure is not None:
@@ -262,6 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="comma-separated effects (default area,perimeter,shape_tension,t1)")
     run.add_argument("--t", type=float, help="simulated time to run")
     run.add_argument("--out", default="runs/run", help="output folder (default runs/run)")
+    run.add_argument("--defects", action="store_true",
+                     help="find the director field's defects (vertex_env.observables) and mark "
+                          "them on the picture: circles positive, triangles negative")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(func=cmd_run)
 

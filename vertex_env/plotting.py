@@ -165,7 +165,7 @@ def plot_tissue(sim, ax=None, color_by=None, show_directors=True, show_tensions=
         defects: topological defects to mark: an (n, 2) or (n, 3) array (x, y[, charge]), or a
             sequence of records with ``x``, ``y``, ``charge`` (``observables.defects``' ``Defect``),
             of objects or dicts with ``position`` and ``charge``. Positive charges are drawn as
-            blue circles, negative ones as green triangles.
+            blue circles, negative ones as green triangles, charge +-1 twice the area of +-1/2.
         zoom: ``(xmin, xmax, ymin, ymax)`` in box coordinates (default: the whole box).
         director_length: ``"elongation"`` (length ``director_scale * kappa``, capped at 1) or a
             fixed length in units of sqrt(A0).
@@ -281,14 +281,15 @@ def plot_tissue(sim, ax=None, color_by=None, show_directors=True, show_tensions=
         pos_d = pos_d - np.floor(pos_d / box) * box
         didx, dshift = _copies(pos_d, pos_d, box, window)
         pos_d, charge = pos_d[didx] + dshift, charge[didx]
+        base = float(np.clip(1500.0 / np.sqrt(max(visible, 1.0)), 30.0, 250.0))
+        size = base * np.clip(np.abs(charge), 0.5, 2.0) * 2.0  # +-1/2: base, +-1: twice
         plus, minus = charge > 0, charge < 0
-        ms = float(np.clip(1200.0 / np.sqrt(max(visible, 1.0)), 30.0, 200.0))
         if plus.any():
-            ax.scatter(pos_d[plus, 0], pos_d[plus, 1], s=ms, marker="o", facecolors="none",
-                       edgecolors="blue", linewidths=2.0, zorder=4, label="+ defect")
+            ax.scatter(pos_d[plus, 0], pos_d[plus, 1], s=size[plus], marker="o",
+                       facecolors="none", edgecolors="blue", linewidths=1.8, zorder=4)
         if minus.any():
-            ax.scatter(pos_d[minus, 0], pos_d[minus, 1], s=ms, marker="^", facecolors="none",
-                       edgecolors="green", linewidths=2.0, zorder=4, label="- defect")
+            ax.scatter(pos_d[minus, 0], pos_d[minus, 1], s=size[minus], marker="^",
+                       facecolors="none", edgecolors="green", linewidths=1.8, zorder=4)
 
     ax.set_xlim(window[0], window[1])
     ax.set_ylim(window[2], window[3])
