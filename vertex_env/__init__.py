@@ -12,6 +12,9 @@ from .scene import Scene, SceneError  # noqa: E402
 from .simulation import Energy, NumericalInstabilityError, Simulation  # noqa: E402
 from .mesh import InvalidTilingError, TopologyError  # noqa: E402
 from .io import CheckpointError  # noqa: E402
+from .envs import register_envs  # noqa: E402
+
+register_envs()
 
 __version__ = "0.1.0"
 __all__ = ["Scene", "SceneError", "Simulation", "Energy", "NumericalInstabilityError",

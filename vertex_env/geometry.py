@@ -11,7 +11,7 @@ from collections import namedtuple
 import numpy as np
 from vertex_env._jit import kernel
 
-from .parameters import BAD_CELL, BAD_EDGE, BAD_TOPOLOGY, OK
+from .parameters import BAD_CELL, BAD_EDGE, OK, TOO_MANY_SIDES
 
 GEOMETRY_FIELDS = (
     "edge", "length", "area", "perimeter", "centre", "sides", "cell_edges", "gyration",
@@ -26,14 +26,14 @@ the cell pass reads independent rows instead of chasing ``he_next``); ``diag`` =
 offending index]."""
 
 ISOTROPY_TOLERANCE = 1e-12
-MAX_SIDES = 20  # capacity of a cell-table row; a cell with more sides stops the run (BAD_TOPOLOGY)
+MAX_SIDES = 32  # capacity of a cell-table row; a cell with more sides stops the run (TOO_MANY_SIDES)
 
 
 def allocate_geometry(nj: int, nc: int) -> Geometry:
     return Geometry(
         edge=np.zeros((nj, 2)), length=np.zeros(nj), area=np.zeros(nc), perimeter=np.zeros(nc),
         centre=np.zeros((nc, 2)), sides=np.zeros(nc, np.int64),
-        cell_edges=np.full((nc, MAX_SIDES), -1, np.int64), gyration=np.zeros((nc, 3)), director=np.zeros((nc, 2)),
+        cell_edges=np.full((nc, MAX_SIDES), -1, np.int32), gyration=np.zeros((nc, 3)), director=np.zeros((nc, 2)),
         elongation=np.zeros(nc), diag=np.zeros(2, np.int64),
     )
 
@@ -61,7 +61,7 @@ def build_cell_table(tissue, geom):
     for c in range(tissue.cell_he.shape[0]):
         if not rebuild_cell_row(tissue, geom, c):
             geom.diag[1] = c
-            return BAD_TOPOLOGY
+            return TOO_MANY_SIDES
     return OK
 
 
@@ -109,7 +109,7 @@ def cell_geometry(tissue, pos, geom, with_shape):
         sxy = 0.0
         syy = 0.0
         for k in range(n):
-            h = geom.cell_edges[c, k]
+            h = np.int64(geom.cell_edges[c, k])
             j = h >> 1
             sign = 1.0 - 2.0 * (h & 1)
             ex = sign * geom.edge[j, 0]
@@ -129,7 +129,7 @@ def cell_geometry(tissue, pos, geom, with_shape):
         inv_n = 1.0 / n
         mx = sx * inv_n
         my = sy * inv_n
-        v0 = tissue.he_origin[geom.cell_edges[c, 0]]
+        v0 = tissue.he_origin[np.int64(geom.cell_edges[c, 0])]
         geom.centre[c, 0] = pos[v0, 0] + mx
         geom.centre[c, 1] = pos[v0, 1] + my
         geom.gyration[c, 0] = sxx * inv_n - mx * mx

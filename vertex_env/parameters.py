@@ -15,6 +15,7 @@ BAD_TENSION = 3    # a junction tension is NaN/inf
 LOG_FULL = 4       # the T1 log is nearly full; the caller drains it and goes on
 BAD_TOPOLOGY = 5   # a T1 operation found a configuration it cannot handle
 STEP_UNDERFLOW = 6  # the adaptive scheme could not meet its tolerance with any step size
+TOO_MANY_SIDES = 7  # a cell grew more sides than the cell table holds (geometry.MAX_SIDES)
 
 # the integrator's code sits in bits 12..15 of the flags
 INTEGRATOR_SHIFT = 12
@@ -27,4 +28,5 @@ STATUS_TEXT = {
     LOG_FULL: "the T1 event log is full",
     BAD_TOPOLOGY: "a T1 transition met a configuration it cannot resolve",
     STEP_UNDERFLOW: "the adaptive step size fell below 1e-12 dt without meeting the tolerance",
+    TOO_MANY_SIDES: "a cell has more sides than the cell table holds (32)",
 }

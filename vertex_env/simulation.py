@@ -14,7 +14,7 @@ from vertex_env._jit import kernel
 
 from . import parameters as P
 from .effects import REGISTRY, T1
-from .geometry import allocate_geometry
+from .geometry import MAX_SIDES, allocate_geometry
 from .mesh.build import from_polygons, hexagonal_lattice
 from .mesh.check import check_tissue
 from .mesh.halfedge import (COUNTER_EVENTS, COUNTER_HOLDS, COUNTER_STEP, EVENT_COLUMNS,
@@ -117,8 +117,8 @@ class Simulation:
         from .geometry import build_cell_table
 
         if build_cell_table(tissue, self._geom) != P.OK:
-            raise InvalidTilingError(f"cell {int(self._geom.diag[1])} has more sides than the "
-                                     "cell table holds")
+            raise InvalidTilingError(f"cell {int(self._geom.diag[1])} has more than "
+                                     f"{MAX_SIDES} sides, more than the cell table holds")
         if fresh:
             tissue.zeta[:] = scene.zeta
             tissue.clock[1] = scene.dt
@@ -222,22 +222,30 @@ class Simulation:
     def _instability(self, status):
         index = int(self._geom.diag[1])
         cells, junctions = (), ()
-        if status == P.BAD_CELL:
+        if status in (P.BAD_CELL, P.TOO_MANY_SIDES):
             cells = (index,)
         elif status in (P.BAD_EDGE, P.BAD_TENSION):
             junctions = (index,)
             cells = (int(self._tissue.he_cell[2 * index]), int(self._tissue.he_cell[2 * index + 1]))
+        triangle = status == P.BAD_CELL and int(self._geom.sides[index]) == 3
         if status == P.BAD_TOPOLOGY:
             remedy = "report this tiling: the T1 rule met a configuration it cannot resolve"
+        elif status == P.TOO_MANY_SIDES:
+            remedy = ("the tissue has left the vertex model's regime (T1 cascades); weaker "
+                      "activity or a larger l0/l' ratio")
+        elif triangle:
+            remedy = ("a three-sided cell collapsed; the paper's model has no T2 (extrusion) "
+                      "and forbids T1 on triangles, so a smaller dt only delays this: weaken "
+                      "the activity")
         elif self.scene.integrator == "adaptive":
             remedy = "loosen the tolerance or lower dt (the largest step)"
         else:
             remedy = "use a smaller dt, or integrator='adaptive'"
-        msg = (f"step {self.steps} (t = {self.t:.6g}): {P.STATUS_TEXT.get(status, status)}; "
-               f"cells {list(cells)}, junctions {list(junctions)}. The simulation keeps the last "
-               f"good state (t = {self.t:.6g}); save() it to inspect. Remedy: {remedy} "
-               f"(dt = {self.scene.dt}).")
-        return NumericalInstabilityError(msg, time=self.t, step=self.steps, reason=P.STATUS_TEXT.get(status),
+        reason = P.STATUS_TEXT.get(status, str(status))
+        msg = (f"step {self.steps} (t = {self.t:.6g}): {reason}; cells {list(cells)}, junctions "
+               f"{list(junctions)}. The simulation keeps the last good state (t = {self.t:.6g}); "
+               f"save() it to inspect. Remedy: {remedy} (dt = {self.scene.dt}).")
+        return NumericalInstabilityError(msg, time=self.t, step=self.steps, reason=reason,
                                          cells=cells, junctions=junctions)
 
     # ------------------------------------------------------------------ state

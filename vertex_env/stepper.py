@@ -25,7 +25,8 @@ from .geometry import rebuild_cell_row
 from .integrators import (ADAPTIVE, EULER, MAX_STAGES, NEEDS_WRAP, adaptive_update, euler_update,
                           fixed_rk_update)
 from .mesh.halfedge import COUNTER_EVENTS, COUNTER_STEP, wrap_vertices
-from .parameters import BAD_TENSION, BAD_TOPOLOGY, INTEGRATOR_SHIFT, LOG_FULL, OK
+from .parameters import (BAD_TENSION, BAD_TOPOLOGY, INTEGRATOR_SHIFT, LOG_FULL, OK,
+                         TOO_MANY_SIDES)
 
 WORK_FIELDS = ("force", "tension_rate", "de_da", "de_dp", "zeta_director", "pos_prev",
                "tension_prev", "saved", "status", "candidates", "touched", "calls", "stage_pos",
@@ -106,7 +107,7 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end):
                 return BAD_TOPOLOGY, s
             if changes > 0:
                 if not refresh_cell_rows(tissue, geom, first_event):
-                    return BAD_TOPOLOGY, s
+                    return TOO_MANY_SIDES, s
                 status = geometry(tissue, tissue.pos, geom, work, params, flags)
                 if status != OK:
                     return status, s

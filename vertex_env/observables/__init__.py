@@ -4,7 +4,8 @@ radial profiles around +1 defects (definitions in MODEL.md, "Observables").
 Every function takes a ``Simulation`` and runs compiled kernels on its raw arrays; topology
 tables are cached per connectivity, so each can be called every control step of an episode.
 """
-from .defects import Defect, defects, fine_charges, ring_charges, total_charge
+from .defects import (DEFECT_DTYPE, Defect, defect_table, defects, fine_charges, ring_charges,
+                      total_charge)
 from .fields import director_angles
 from .msd import MSDRecorder
 from .order import nematic_order
@@ -15,7 +16,7 @@ from .topology import tables_for
 
 __all__ = [
     "nematic_order", "director_angles", "shape_index", "mean_shape_index", "elongation",
-    "energy", "sides", "side_fractions", "t1_count", "t1_rate", "defects", "Defect",
+    "energy", "sides", "side_fractions", "t1_count", "t1_rate", "defects", "Defect", "defect_table", "DEFECT_DTYPE",
     "fine_charges", "ring_charges", "total_charge", "defect_profiles", "DefectProfiles",
     "Profiles", "MSDRecorder", "tables_for",
 ]

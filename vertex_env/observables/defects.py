@@ -19,20 +19,38 @@ paper leaves open, made here:
   densest vertex puts the seed in the middle of the blob of vertices a defect charges, so one
   defect is not split into several. The position is the mean of the group's positions (minimum
   image about the seed), wrapped into the box.
+* Stragglers: the blob of vertices a defect charges is not always within three cells of its
+  densest vertex, and the few vertices left over would form a second, spurious defect of the
+  same charge next to the first. So a group that touches (a vertex of one shares a cell with a
+  vertex of the other) a same-charge group at least twice its size is attached to it (to the
+  largest such, groups visited largest first); the defect keeps the position, core and
+  alignment of the larger group. Groups of similar size are never joined, so two +1 defects
+  stay two. (``join_stragglers=False`` turns this off.)
 * ``cells`` of a defect: the cells around the group member nearest to the defect position (the
   three, or four, cells meeting at the core). ``vertices``: the whole group.
+* Fringes (a choice beyond the paper, on by default): a vertex whose distance-3 ring cuts
+  through the core of a +-1 defect encloses only part of it and reports +-1/2, so the paper's
+  algorithm surrounds every integer defect with spurious same-sign half-charge groups. A
+  half-charge group one of whose vertices has the core vertex of a same-sign defect of charge
+  |q| >= 1 within three cells is taken as such a fringe and dropped
+  (``absorb_fringes=False`` keeps them, the paper to the letter; +1 defects are the same either
+  way).
 * Vortex or aster (+1 only): ``alignment`` = mean over the seed's cells at distance <= 3 (with a
   director) of cos 2(psi_c - theta_c), theta_c the angle of the vector from the defect to the cell
   centre: +1 for directors pointing radially (aster), -1 for tangential directors (vortex).
   ``kind`` is "vortex" if alignment < 0, else "aster"; None for any other charge.
+
+The rings reach about 3.5 length units from their vertex and are read by minimum image, so the
+finder needs boxes at least about 8 cells across (12 or more to keep defects apart).
 
 The distance-3 rings overlap and the merging is heuristic, so the charges found need not sum to
 zero on the torus. ``fine_charges`` is the exact fine-grained count: the winding over the loop of
 the three (four at a four-fold vertex) cells around each vertex. Each junction's pair of cells is
 crossed once in each direction by the loops of its two end vertices and the wrapped difference is
 odd, so the charges sum to exactly zero for any field. The loops see only 0 and +-1/2 (+-1 at a
-four-fold vertex). There a director-less cell is given psi = 0: a gauge choice that moves charge
-between the vertices of that cell but leaves the total around the cell, and the zero sum, alone.
+four-fold vertex). Skipping a director-less cell would break that pairing, so in this count it
+is given psi = 0 instead: a gauge choice that can move charge between the vertices of that cell
+but leaves the total over them, and the zero sum, unchanged.
 """
 from collections import namedtuple
 
@@ -42,6 +60,8 @@ from numba import njit
 from .fields import director_angles, half_turns, min_image
 from .topology import tables_for
 
+STRAGGLER_RATIO = 2  # a group touching a same-charge group this many times larger joins it
+
 Defect = namedtuple("Defect", ["charge", "x", "y", "kind", "cells", "vertices", "alignment"])
 Defect.__doc__ = """One merged defect: ``charge`` (+-1/2, +-1, ...), position ``x``, ``y`` in the box,
 ``kind`` "vortex"/"aster" for +1 (None otherwise), ``cells`` of the core, ``vertices`` merged,
@@ -50,17 +70,14 @@ Defect.__doc__ = """One merged defect: ``charge`` (+-1/2, +-1, ...), position ``
 
 @njit(cache=True, inline="always")
 def _pseudo_angle(dx, dy):
-    """A cheap monotone stand-in for atan2 in [0, 4): enough to order by angle."""
-    s = abs(dx) + abs(dy)
-    if s == 0.0:
-        return 0.0
-    if dy >= 0.0:
-        if dx >= 0.0:
-            return dy / s
-        return 2.0 - dy / s
-    if dx < 0.0:
-        return 2.0 - dy / s
-    return 4.0 + dy / s
+    """A cheap, branch-free monotone stand-in for the angle of (dx, dy), in [-1, 3).
+
+    p = dy / (|dx| + |dy|) grows with the angle on [-pi/2, pi/2] (dx >= 0); 2 - p continues it
+    on (pi/2, 3pi/2) (dx < 0). Enough to order cells by angle, with no atan2 and no branch to
+    mispredict.
+    """
+    p = dy / (abs(dx) + abs(dy) + 1e-300)
+    return p + (dx < 0.0) * (2.0 - 2.0 * p)
 
 
 @njit(cache=True)
@@ -243,9 +260,128 @@ def _alignment(x, y, lx, ly, centre, psi, near, start, stop):
     return total / n if n else 0.0
 
 
+@njit(cache=True)
+def _join(q2, d_off, members, vert_cells, vert_deg, cell_vert_off, cell_vert):
+    """Attach straggler groups to the same-charge group they touch (see the module docstring).
+
+    Groups are visited largest first; a group touching (a member sharing a cell with a member
+    of) an already kept group of the same charge at least ``STRAGGLER_RATIO`` times its size is
+    attached to the largest such group, otherwise it is kept as a defect of its own. Returns the
+    kept groups and the CSR of their members (stragglers included).
+    """
+    nd = d_off.shape[0] - 1
+    nv = q2.shape[0]
+    label = np.full(nv, -1, np.int64)
+    for g in range(nd):
+        for k in range(d_off[g], d_off[g + 1]):
+            label[members[k]] = g
+    size = np.diff(d_off)
+    order = np.argsort(-size, kind="mergesort")
+    anchor = np.full(nd, -1, np.int64)
+    for i in range(nd):
+        g = order[i]
+        best = -1
+        for k in range(d_off[g], d_off[g + 1]):
+            u = members[k]
+            for j in range(vert_deg[u]):
+                c = vert_cells[u, j]
+                for m in range(cell_vert_off[c], cell_vert_off[c + 1]):
+                    w = cell_vert[m]
+                    h = label[w]
+                    if h < 0 or h == g or anchor[h] < 0 or q2[w] != q2[u]:
+                        continue
+                    a = anchor[h]
+                    if size[a] >= STRAGGLER_RATIO * size[g] and (best < 0 or size[a] > size[best]):
+                        best = a
+        anchor[g] = g if best < 0 else best
+    final_of = np.full(nd, -1, np.int64)
+    kept = np.zeros(nd, np.int64)
+    n_final = 0
+    for g in range(nd):
+        if anchor[g] == g:
+            final_of[g] = n_final
+            kept[n_final] = g
+            n_final += 1
+    off = np.zeros(n_final + 1, np.int64)
+    for g in range(nd):
+        off[final_of[anchor[g]] + 1] += size[g]
+    for f in range(n_final):
+        off[f + 1] += off[f]
+    fill = off[:-1].copy()
+    out = np.zeros(members.shape[0], np.int64)
+    for g in range(nd):
+        f = final_of[anchor[g]]
+        for k in range(d_off[g], d_off[g + 1]):
+            out[fill[f]] = members[k]
+            fill[f] += 1
+    return kept[:n_final], off, out
+
+
+@njit(cache=True)
+def _absorb(d_q2, d_core, near_vert_off, near_vert, d_off, members, nv):
+    """parent[k] = the same-sign |charge| >= 1 defect absorbing half-charge defect k, else -1.
+
+    A half-charge group is a fringe of an integer defect when one of its vertices has that
+    defect's core vertex within three cells: its distance-3 rings cut through the core.
+    """
+    nd = d_q2.shape[0]
+    mark = np.full(nv, -1, np.int64)
+    for k in range(nd):
+        if abs(d_q2[k]) >= 2:
+            core = d_core[k]
+            for i in range(near_vert_off[core], near_vert_off[core + 1]):
+                u = near_vert[i]
+                if mark[u] < 0:
+                    mark[u] = k
+    parent = np.full(nd, -1, np.int64)
+    for k in range(nd):
+        if abs(d_q2[k]) != 1:
+            continue
+        for i in range(d_off[k], d_off[k + 1]):
+            m = mark[members[i]]
+            if m >= 0 and d_q2[m] * d_q2[k] > 0:
+                parent[k] = m
+                break
+    return parent
+
+
+DEFECT_DTYPE = np.dtype([("charge", "f8"), ("x", "f8"), ("y", "f8"), ("kind", "i1"),
+                         ("alignment", "f8"), ("core_vertex", "i8"), ("n_vertices", "i8")])
+KIND_NONE, KIND_VORTEX, KIND_ASTER = 0, 1, 2
+KIND_NAMES = {KIND_NONE: None, KIND_VORTEX: "vortex", KIND_ASTER: "aster"}
+
+
 def _inputs(sim, directors):
     geom = sim.geometry()
     return geom, director_angles(sim, directors, geom), tables_for(sim.tissue)
+
+
+def _find(sim, directors, absorb_fringes, join_stragglers):
+    geom, psi, tab = _inputs(sim, directors)
+    t = sim.tissue
+    q2 = np.zeros(len(t.vertex_he), np.int64)
+    _ring_charges(t.pos, t.box, geom.centre, psi, t.vertex_he, tab.layer_off, tab.near_cells, q2)
+    d_q2, d_x, d_y, d_al, d_core, d_seed, d_off, members = _merge(
+        q2, t.pos, t.box, geom.centre, psi, tab.layer_off, tab.near_cells, tab.near_vert_off,
+        tab.near_vert, tab.vert_deg)
+    if join_stragglers and len(d_q2):
+        group, d_off, members = _join(q2, d_off, members, tab.vert_cells, tab.vert_deg,
+                                      tab.cell_vert_off, tab.cell_vert)
+        d_q2, d_x, d_y, d_al, d_core = (a[group] for a in (d_q2, d_x, d_y, d_al, d_core))
+    keep = np.ones(len(d_q2), bool)
+    if absorb_fringes and len(d_q2):
+        keep = _absorb(d_q2, d_core, tab.near_vert_off, tab.near_vert, d_off, members,
+                       len(q2)) < 0
+    table = np.zeros(int(keep.sum()), DEFECT_DTYPE)
+    table["charge"] = d_q2[keep] / 2.0
+    table["x"] = d_x[keep]
+    table["y"] = d_y[keep]
+    al = d_al[keep]
+    table["alignment"] = al
+    table["kind"] = np.where(d_q2[keep] == 2, np.where(al < 0, KIND_VORTEX, KIND_ASTER), KIND_NONE)
+    table["core_vertex"] = d_core[keep]
+    table["n_vertices"] = np.diff(d_off)[keep]
+    return table, np.flatnonzero(keep), d_off, members, tab
 
 
 def ring_charges(sim, directors=None) -> np.ndarray:
@@ -267,30 +403,37 @@ def fine_charges(sim, directors=None) -> np.ndarray:
     return q2 / 2.0
 
 
-def defects(sim, directors=None) -> list:
+def defect_table(sim, directors=None, absorb_fringes=True, join_stragglers=True) -> np.ndarray:
+    """The defects as one structured array (``DEFECT_DTYPE``), the cheap form for every step.
+
+    ``kind`` is coded 0 none, 1 vortex, 2 aster. Same arguments as ``defects``.
+    """
+    return _find(sim, directors, absorb_fringes, join_stragglers)[0]
+
+
+def defects(sim, directors=None, absorb_fringes=True, join_stragglers=True) -> list:
     """Merged defects of the paper's finder (every charge), as ``Defect`` records.
 
     ``directors`` (optional): an explicit per-cell field, (nc,) angles with NaN for none or
     (nc, 2) nematic pairs, instead of the cells' own gyration directors.
+    ``absorb_fringes``: drop the half-charge groups that are fringes of a same-sign integer
+    defect; ``join_stragglers``: attach small same-charge groups to the larger group they touch
+    (see the module docstring). Both False gives the paper's algorithm to the letter.
     """
-    geom, psi, tab = _inputs(sim, directors)
-    t = sim.tissue
-    q2 = np.zeros(len(t.vertex_he), np.int64)
-    _ring_charges(t.pos, t.box, geom.centre, psi, t.vertex_he, tab.layer_off, tab.near_cells, q2)
-    d_q2, d_x, d_y, d_al, d_core, d_seed, d_off, members = _merge(
-        q2, t.pos, t.box, geom.centre, psi, tab.layer_off, tab.near_cells, tab.near_vert_off,
-        tab.near_vert, tab.vert_deg)
-    out = []
-    for k in range(len(d_q2)):
-        charge = d_q2[k] / 2.0
-        core = d_core[k]
-        kind = ("vortex" if d_al[k] < 0 else "aster") if d_q2[k] == 2 else None
-        out.append(Defect(charge, float(d_x[k]), float(d_y[k]), kind,
-                          tab.vert_cells[core, :tab.vert_deg[core]].copy(),
-                          members[d_off[k]:d_off[k + 1]].copy(), float(d_al[k])))
-    return out
+    table, index, d_off, members, tab = _find(sim, directors, absorb_fringes, join_stragglers)
+    cores = table["core_vertex"].tolist()
+    kinds = [KIND_NAMES[k] for k in table["kind"].tolist()]
+    starts = d_off[index].tolist()
+    stops = d_off[index + 1].tolist()
+    return [Defect(q, x, y, kind, tab.vert_cells[c, :tab.vert_deg[c]].copy(),
+                   members[a:b].copy(), al)
+            for q, x, y, kind, c, a, b, al in zip(
+                table["charge"].tolist(), table["x"].tolist(), table["y"].tolist(), kinds,
+                cores, starts, stops, table["alignment"].tolist())]
 
 
 def total_charge(found) -> float:
-    """Sum of the charges of a list of ``Defect`` records."""
+    """Sum of the charges of a list of ``Defect`` records or of a ``defect_table``."""
+    if isinstance(found, np.ndarray):
+        return float(found["charge"].sum())
     return float(sum(d.charge for d in found))

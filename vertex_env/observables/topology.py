@@ -3,11 +3,10 @@
 The defect finder needs, for every vertex, the cells at topological distance 1, 2 and 3
 (distance 1 = the cells that share the vertex, distance k+1 = edge neighbours of distance-k cells
 not yet counted). These depend only on the half-edge connectivity, so they are built by a compiled
-breadth-first search and cached under a 64-bit fingerprint of the connectivity arrays: a T1 merge
+breadth-first search and cached under a 64-bit fingerprint of the half-edge arrays: a T1 merge
 or resolution changes the fingerprint and the tables are rebuilt on the next call; positions do
-not enter. Computing the fingerprint costs one pass over the half-edges (a few microseconds at
-32x32), cheaper and safer than trusting an event counter (it also sees checkpoints, copies and
-tissues edited by hand).
+not enter. The fingerprint costs one pass over the half-edges (a few microseconds at 32x32) and
+is safer than an event counter (it also sees checkpoints, copies and tissues edited by hand).
 """
 from collections import OrderedDict, namedtuple
 
@@ -31,28 +30,22 @@ _CACHE_SIZE = 16
 
 
 @njit(cache=True)
-def _fold(h, arr, salt):
-    """Add a position-weighted hash of ``arr``; the terms are independent so the loop pipelines."""
-    w = np.int64(salt)
+def topology_fingerprint(he_origin, he_next, he_cell):
+    """A 64-bit hash of the connectivity (not of the positions): sum_h key_h * w_h mod 2^64.
+
+    The half-edge permutations determine the whole combinatorial map (cells are the orbits of
+    ``he_next``, vertices those of ``twin(prev)``), and every T1 merge or resolution rewires them.
+    ``w_h`` are odd position-dependent weights; the terms are independent, so the loop pipelines
+    (a few microseconds at 32x32).
+    """
     acc = np.int64(0)
-    for i in range(arr.shape[0]):
-        x = (arr[i] + np.int64(0x5BD1E995)) * np.int64(-7046029254386353131)
-        acc += (x ^ (x >> 29)) * w
-        w += np.int64(-4658895280553007687)
-    return (h ^ acc) * np.int64(1099511628211)
-
-
-@njit(cache=True)
-def topology_fingerprint(he_origin, he_next, he_cell, vertex_he, cell_he, junction_alive):
-    """A 64-bit hash (wrapping int64 arithmetic) of the connectivity, not of the positions."""
-    h = np.int64(1469598103934665603)
-    h = _fold(h, he_origin, 1)
-    h = _fold(h, he_next, 3)
-    h = _fold(h, he_cell, 5)
-    h = _fold(h, vertex_he, 7)
-    h = _fold(h, cell_he, 9)
-    h = _fold(h, junction_alive, 11)
-    return h
+    w = np.int64(-7046029254386353131)
+    step = np.int64(-4658895280553007686)
+    for i in range(he_next.shape[0]):
+        key = he_next[i] ^ (he_origin[i] << 21) ^ (he_cell[i] << 42)
+        acc += key * w
+        w += step
+    return acc
 
 
 @njit(cache=True)
@@ -185,8 +178,7 @@ def build_tables(tissue) -> Tables:
 
 
 def fingerprint(tissue) -> int:
-    return int(topology_fingerprint(tissue.he_origin, tissue.he_next, tissue.he_cell,
-                                    tissue.vertex_he, tissue.cell_he, tissue.junction_alive))
+    return int(topology_fingerprint(tissue.he_origin, tissue.he_next, tissue.he_cell))
 
 
 def tables_for(tissue) -> Tables:
