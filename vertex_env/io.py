@@ -10,7 +10,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -63,7 +62,7 @@ def load_checkpoint(cls, path):
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {name: data[name] for name in data.files}
-    except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as exc:
+    except Exception as exc:  # zipfile and numpy raise many kinds on damaged files
         raise CheckpointError(f"{path}: not a readable checkpoint (truncated or corrupted): {exc}") from exc
     if "meta" not in arrays or "checksum" not in arrays:
         raise CheckpointError(f"{path}: not a vertex_env checkpoint (no metadata)")
