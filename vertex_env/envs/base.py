@@ -65,7 +65,6 @@ class VertexEnv(gym.Env):
             raise ConfigError(f"render_mode must be None or one of "
                               f"{self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
-        self._rules = {**COMMON_RULES, **self.task_rules}
         cfg = merge_config(self.default_config(), config, self._rules, "config")
         cfg = merge_config(cfg, kwargs, self._rules, "make kwargs")
         self._check_config(cfg)
@@ -78,6 +77,11 @@ class VertexEnv(gym.Env):
         self._failure = None
         self._episode = -1
         self._step_count = 0
+
+    @property
+    def _rules(self) -> dict:
+        """Validators of every option (class-level, so they are never pickled)."""
+        return {**COMMON_RULES, **self.task_rules}
 
     @classmethod
     def default_config(cls) -> dict:

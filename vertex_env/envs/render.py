@@ -32,7 +32,7 @@ NON_INTERACTIVE = {"agg", "pdf", "ps", "svg", "pgf", "cairo", "template"}
 
 # pale yellow -> orange -> dark red (close to matplotlib's YlOrRd)
 _STOPS = np.array([[255, 255, 204], [254, 217, 118], [253, 141, 60], [227, 26, 28],
-                   [128, 0, 38]], float)
+                   [165, 0, 38]], float)
 PALETTE = np.stack([np.interp(np.linspace(0, 1, 256), np.linspace(0, 1, len(_STOPS)),
                               _STOPS[:, k]) for k in range(3)], axis=1).astype(np.uint8)
 OUTLINE = np.array([90, 90, 90], np.uint8)
@@ -117,16 +117,15 @@ def fill_polygons(verts, labels, height, width):
     stop = np.clip(np.ceil(right - 0.5), 0, width).astype(np.int64)
     ok &= stop > start
     r = rows[ok]
-    lab = np.broadcast_to((labels + 1)[:, None], rows.shape)[ok].astype(np.float64)
-    n = height * (width + 1)
-    i0 = r * (width + 1) + start[ok]
-    i1 = r * (width + 1) + stop[ok]
-    value = np.bincount(i0, lab, n) - np.bincount(i1, lab, n)
-    count = np.bincount(i0, None, n) - np.bincount(i1, None, n)
-    value = np.cumsum(value.reshape(height, width + 1), axis=1)[:, :width]
-    count = np.cumsum(count.reshape(height, width + 1), axis=1)[:, :width]
-    out = np.rint(value).astype(np.int64)
-    out[count > 1.5] = -1
+    # one pass: each span adds (label + 1) + 2**32 at its start and removes it at its stop;
+    # after the running sum a pixel holds (number of spans covering it) * 2**32 + label sum
+    lab = np.broadcast_to((labels + 1)[:, None], rows.shape)[ok].astype(np.int64) + (1 << 32)
+    diff = np.zeros(height * (width + 1), np.int64)
+    np.add.at(diff, r * (width + 1) + start[ok], lab)
+    np.subtract.at(diff, r * (width + 1) + stop[ok], lab)
+    acc = np.cumsum(diff.reshape(height, width + 1)[:, :width], axis=1)
+    out = acc & ((1 << 32) - 1)
+    out[(acc >> 32) > 1] = -1
     return out
 
 
@@ -161,11 +160,12 @@ class TissueRenderer:
         h, w = self.size
         if len(px) == 0:
             return
-        j = np.floor(px[:, 0]).astype(np.int64)
-        i = np.floor(px[:, 1]).astype(np.int64)
-        for di in range(thick):
-            for dj in range(thick):
-                self._image[(i + di - thick // 2) % h, (j + dj - thick // 2) % w] = color
+        j = np.floor(px[:, 0]).astype(np.int64) - thick // 2
+        i = np.floor(px[:, 1]).astype(np.int64) - thick // 2
+        off = np.arange(thick)
+        ii = (i[:, None, None] + off[None, :, None]) % h
+        jj = (j[:, None, None] + off[None, None, :]) % w
+        self._image.reshape(-1, 3)[(ii * w + jj).ravel()] = color
 
     def _segments(self, a, b, color, thick=1):
         """Pixel strokes from a[k] to b[k] (pixel coordinates)."""
@@ -200,9 +200,9 @@ class TissueRenderer:
         edge = label <= 0
         edge[:, :-1] |= label[:, :-1] != label[:, 1:]
         edge[:-1, :] |= label[:-1, :] != label[1:, :]
+        label[edge] = 0
         img = self._image
-        img[:] = colours[np.maximum(label, 0)]
-        img[edge] = OUTLINE
+        np.take(colours, label, axis=0, out=img)
 
         d = np.asarray(geom.director)
         has = (d[:, 0] != 0.0) | (d[:, 1] != 0.0)
@@ -214,17 +214,22 @@ class TissueRenderer:
         self._segments(self._to_pixels(c - u), self._to_pixels(c + u), DIRECTOR, thick)
 
         r = max(4.0, 0.55 * self.scale)
-        for rec in defects or ():
-            p = self._to_pixels(np.array([[rec.x % self.box[0], rec.y % self.box[1]]]))
-            if rec.charge == 1.0:
-                self._ring(p, r, BLUE, 2 if r >= 6 else 1)
-                if rec.kind == "vortex":
-                    self._stamp(p, BLUE, max(3, int(r / 2)))
-            elif rec.charge > 0:
-                self._stamp(p, BLUE, max(3, int(r / 2)))
-            elif rec.charge < 0:
-                tri = p + r * 0.8 * np.array([[0.0, -1.0], [0.87, 0.5], [-0.87, 0.5]])
-                self._segments(tri, np.roll(tri, -1, axis=0), GREEN, 2 if r >= 6 else 1)
+        line = 2 if r >= 6 else 1
+        found = list(defects or ())
+        if found:
+            q = np.array([rec.charge for rec in found])
+            vortex = np.array([rec.kind == "vortex" for rec in found])
+            p = self._to_pixels(np.array([[rec.x % self.box[0], rec.y % self.box[1]]
+                                          for rec in found]))
+            self._ring(p[q == 1.0], r, BLUE, line)
+            self._stamp(p[(q == 1.0) & vortex], BLUE, max(3, int(r / 2)))
+            self._stamp(p[(q > 0) & (q != 1.0)], BLUE, max(3, int(r / 2)))
+            neg = p[q < 0]
+            if len(neg):
+                tri = r * 0.8 * np.array([[0.0, -1.0], [0.87, 0.5], [-0.87, 0.5]])
+                a = (neg[:, None, :] + tri[None]).reshape(-1, 2)
+                b = (neg[:, None, :] + np.roll(tri, -1, axis=0)[None]).reshape(-1, 2)
+                self._segments(a, b, GREEN, line)
         if target is not None:
             p = self._to_pixels(np.asarray(target, float)[None, :])
             k = 0.8 * r
