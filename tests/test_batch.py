@@ -1,0 +1,30 @@
+"""Batched replicas give exactly what each simulation gives alone, and isolate a failure."""
+import numpy as np
+
+import vertex_env as ve
+from vertex_env.batch import SimulationBatch
+
+
+def test_batch_matches_separate_simulations():
+    scene = ve.Scene(nx=6, ny=6, p0=3.6, zeta=-0.3)
+    batch = SimulationBatch.from_scene(scene, 3)
+    batch.run(5.0)
+    for b, sim in enumerate(batch.simulations):
+        alone = ve.Simulation(scene.replace(seed=scene.seed + b)).run(5.0)
+        assert np.array_equal(sim.tissue.pos, alone.tissue.pos)
+        assert np.array_equal(sim.tensions, alone.tensions)
+        assert len(sim.t1_events) == len(alone.t1_events)
+        sim.check()
+
+
+def test_failing_replica_is_isolated():
+    good = ve.Simulation(ve.Scene(nx=6, ny=6, seed=1))
+    bad = ve.Simulation(ve.Scene(nx=6, ny=6, seed=2))
+    bad.set_zeta(-40.0)  # tears the tissue within a few steps
+    batch = SimulationBatch([good, bad])
+    status = batch.step(200)
+    assert status[0] == 0 and status[1] != 0
+    assert 1 in batch.errors and isinstance(batch.errors[1], ve.NumericalInstabilityError)
+    assert good.steps == 200 and bad.steps < 200
+    bad.check()  # the failed replica holds its last good state
+    assert list(batch.active) == [True, False]
