@@ -3,6 +3,7 @@
 ``vertex-env run``    one rollout of a scene built from flags; writes a checkpoint, a picture of the
                       tissue with directors, the energy against time (PNG and CSV) and a summary.
 ``vertex-env bench``  steps per second against tissue size for a passive and the full paper scene.
+``vertex-env reproduce``  the paper's ensembles, HDF5 records and figures (``vertex_env.reproduce``).
 
 Both are plain functions of an argument list (``main(["run", "--quick"])``), so tests call them
 in-process.
@@ -84,7 +85,7 @@ def cmd_run(args) -> int:
         if value is not None:
             preset[key] = value
     fields = dict(nx=preset["nx"], ny=preset["ny"], p0=preset["p0"], zeta=preset["zeta"])
-    for key in ("dt", "seed", "k_p", "tau"):
+    for key in ("dt", "seed", "k_p", "tau", "integrator", "tolerance"):
         value = getattr(args, key)
         if value is not None:
             fields[key] = value
@@ -96,7 +97,7 @@ def cmd_run(args) -> int:
         print(f"vertex-env run: {exc}", file=sys.stderr)
         return 2
     duration = float(preset["t"])
-    n_total = int(round(duration / scene.dt))
+    n_total = int(round(duration / scene.dt))  # nominal steps of dt (recording grid)
     if duration < 0 or abs(n_total * scene.dt - duration) > 1e-9 * max(1.0, duration):
         print(f"vertex-env run: --t {duration} is not a whole number of steps of dt = {scene.dt}",
               file=sys.stderr)
@@ -126,10 +127,15 @@ def cmd_run(args) -> int:
         bar = tqdm(total=n_total, unit="step", desc="vertex-env run", disable=None,
                    file=sys.stderr, mininterval=0.5)
     done = 0
+    adaptive = scene.integrator == "adaptive"
+    t_begin = sim.t
     try:
         for target in record:
             t0 = time.perf_counter()
-            sim.step(int(target - done))
+            if adaptive:  # lands on the recording time exactly; steps are the accepted ones
+                sim.run(max(0.0, t_begin + target * scene.dt - sim.t))
+            else:
+                sim.step(int(target - done))
             stepping += time.perf_counter() - t0
             if bar is not None:
                 bar.update(int(target - done))
@@ -271,6 +277,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--tau", type=float, help="tension relaxation time (paper 1)")
     run.add_argument("--dt", type=float, help="time step (paper 0.01)")
     run.add_argument("--seed", type=int, help="seed of the initial perturbation")
+    run.add_argument("--integrator", help="time scheme (default euler, the paper's); see "
+                                          "vertex_env.integrators")
+    run.add_argument("--tolerance", type=float, help="error target of the adaptive scheme")
     run.add_argument("--effects", type=_parse_effects,
                      help="comma-separated effects (default area,perimeter,shape_tension,t1)")
     run.add_argument("--t", type=float, help="simulated time to run")
@@ -298,7 +307,22 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--markdown", action="store_true", help="print a markdown table")
     bench.add_argument("--csv", metavar="PATH", help="also write the rows as CSV to PATH")
     bench.set_defaults(func=cmd_bench)
+
+    from .reproduce.cli import add_arguments as reproduce_arguments
+
+    reproduce = sub.add_parser(
+        "reproduce", help="the paper's ensembles (Dask), HDF5 records, figures, claims table",
+        description="Run the paper's ensembles on a Dask cluster (local by default), store them "
+                    "in HDF5 and draw Figs. 1-5 and the phase diagram (vertex_env.reproduce).")
+    reproduce_arguments(reproduce)
+    reproduce.set_defaults(func=cmd_reproduce)
     return parser
+
+
+def cmd_reproduce(args) -> int:
+    from .reproduce.cli import run
+
+    return run(args)
 
 
 def main(argv=None) -> int:
