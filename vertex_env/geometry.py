@@ -91,7 +91,8 @@ def junction_geometry(tissue, pos, geom, max_edge):
 
 @kernel
 def cell_geometry(tissue, pos, geom, with_shape):
-    """Areas, perimeters, centres; directors and elongation if ``with_shape``.
+    """Areas and perimeters; with ``with_shape`` also centres, gyration tensors, directors and
+    elongation (the step loop of a passive scene needs none of these).
 
     Walks each cell's row of the cell table, so positions are unwrapped around the cell.
     Returns BAD_CELL at the first cell whose area is not a positive finite number.
@@ -114,28 +115,29 @@ def cell_geometry(tissue, pos, geom, with_shape):
             sign = 1.0 - 2.0 * (h & 1)
             ex = sign * geom.edge[j, 0]
             ey = sign * geom.edge[j, 1]
-            sx += ux
-            sy += uy
-            sxx += ux * ux
-            sxy += ux * uy
-            syy += uy * uy
+            if with_shape:
+                sx += ux
+                sy += uy
+                sxx += ux * ux
+                sxy += ux * uy
+                syy += uy * uy
             area2 += ux * ey - uy * ex
             perimeter += geom.length[j]
             ux += ex
             uy += ey
-        area = 0.5 * area2
-        geom.area[c] = area
+        geom.area[c] = 0.5 * area2
         geom.perimeter[c] = perimeter
-        inv_n = 1.0 / n
-        mx = sx * inv_n
-        my = sy * inv_n
-        v0 = tissue.he_origin[np.int64(geom.cell_edges[c, 0])]
-        geom.centre[c, 0] = pos[v0, 0] + mx
-        geom.centre[c, 1] = pos[v0, 1] + my
-        geom.gyration[c, 0] = sxx * inv_n - mx * mx
-        geom.gyration[c, 1] = sxy * inv_n - mx * my
-        geom.gyration[c, 2] = syy * inv_n - my * my
-        if not area > 0.0 and status == OK:
+        if with_shape:
+            inv_n = 1.0 / n
+            mx = sx * inv_n
+            my = sy * inv_n
+            v0 = tissue.he_origin[np.int64(geom.cell_edges[c, 0])]
+            geom.centre[c, 0] = pos[v0, 0] + mx
+            geom.centre[c, 1] = pos[v0, 1] + my
+            geom.gyration[c, 0] = sxx * inv_n - mx * mx
+            geom.gyration[c, 1] = sxy * inv_n - mx * my
+            geom.gyration[c, 2] = syy * inv_n - my * my
+        if not geom.area[c] > 0.0 and status == OK:
             status = BAD_CELL
             geom.diag[1] = c
     if with_shape:
