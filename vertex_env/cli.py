@@ -253,6 +253,9 @@ def cmd_bench(args) -> int:
 
 
 # --------------------------------------------------------------------------- parser
+_REPRODUCE_UNAVAILABLE = [""]  # why ``vertex-env reproduce`` is missing, if it is
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -308,7 +311,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--csv", metavar="PATH", help="also write the rows as CSV to PATH")
     bench.set_defaults(func=cmd_bench)
 
-    from .reproduce.cli import add_arguments as reproduce_arguments
+    try:  # run and bench must not depend on the reproduce package importing
+        from .reproduce.cli import add_arguments as reproduce_arguments
+    except ImportError as exc:
+        _REPRODUCE_UNAVAILABLE[0] = str(exc)
+        return parser
 
     reproduce = sub.add_parser(
         "reproduce", help="the paper's ensembles (Dask), HDF5 records, figures, claims table",
