@@ -28,7 +28,7 @@ from .mesh.halfedge import COUNTER_EVENTS, COUNTER_STEP, wrap_vertices
 from .parameters import (BAD_TENSION, BAD_TOPOLOGY, INTEGRATOR_SHIFT, LOG_FULL, OK,
                          TOO_MANY_SIDES)
 
-WORK_FIELDS = ("force", "tension_rate", "de_da", "de_dp", "zeta_director", "pos_prev",
+WORK_FIELDS = ("force", "tension_rate", "cell_terms", "pos_prev",
                "tension_prev", "saved", "status", "candidates", "touched", "calls", "stage_pos",
                "stage_tension", "k_pos", "k_tension")
 Work = namedtuple("Work", WORK_FIELDS)
@@ -40,8 +40,8 @@ and the stage buffers of the Runge-Kutta schemes."""
 
 def allocate_work(nv: int, nj: int, nc: int) -> Work:
     return Work(
-        force=np.zeros((nv, 2)), tension_rate=np.zeros(nj), de_da=np.zeros(nc),
-        de_dp=np.zeros(nc), zeta_director=np.zeros((nc, 2)), pos_prev=np.zeros((nv, 2)),
+        force=np.zeros((nv, 2)), tension_rate=np.zeros(nj), cell_terms=np.zeros((nc, 4)),
+        pos_prev=np.zeros((nv, 2)),
         tension_prev=np.zeros(nj), saved=np.zeros(2), status=np.ones(1, np.int64), candidates=np.zeros(nj, np.int64), touched=np.full(nv, -1, np.int64),
         calls=np.zeros(N_CALL_COUNTERS, np.int64), stage_pos=np.zeros((nv, 2)),
         stage_tension=np.zeros(nj), k_pos=np.zeros((MAX_STAGES, nv, 2)),

@@ -24,12 +24,12 @@ def geometry(tissue, pos, geom, work, params, flags):
 
 @kernel
 def cell_terms(tissue, geom, work, params, flags):
-    """Per-cell de/da and de/dp of the enabled elastic terms, and the coupling's zeta * director."""
+    """Per-cell row of ``work.cell_terms``: de/da, de/dp of the enabled elastic terms, and the
+    coupling's zeta * director (2 columns): one cache line per cell for the junction pass."""
     use_area = (flags & AREA) != 0
     use_perimeter = (flags & PERIMETER) != 0
     use_tension = (flags & SHAPE_TENSION) != 0
-    de_da = work.de_da
-    de_dp = work.de_dp
+    terms = work.cell_terms
     for c in range(tissue.cell_he.shape[0]):
         da = 0.0
         dp = 0.0
@@ -42,14 +42,14 @@ def cell_terms(tissue, geom, work, params, flags):
             da += a
             dp += p
         if use_tension:
-            shape_tension.prepare_cell(tissue, geom, c, work.zeta_director)
-        de_da[c] = da
-        de_dp[c] = dp
+            shape_tension.prepare_cell(tissue, geom, c, terms)
+        terms[c, 0] = da
+        terms[c, 1] = dp
 
 
 @kernel
-def junction_forces(alive, he_cell, he_origin, edge, length, de_da, de_dp, tension,
-                    zeta_director, use_tension, inv_tau, force, tension_rate):
+def junction_forces(alive, he_cell, he_origin, edge, length, terms, tension, use_tension,
+                    inv_tau, force, tension_rate):
     """One pass over the junctions: line tension along, pressure difference across, scattered
     to both ends; and d gamma/dt. Plain arrays, so every load can be hoisted and kept."""
     force[:, :] = 0.0
@@ -64,13 +64,12 @@ def junction_forces(alive, he_cell, he_origin, edge, length, de_da, de_dp, tensi
         ty = ey * inv
         left = he_cell[2 * j]
         right = he_cell[2 * j + 1]
-        along = de_dp[left] + de_dp[right]
-        normal = 0.5 * (de_da[left] - de_da[right])
+        along = terms[left, 1] + terms[right, 1]
+        normal = 0.5 * (terms[left, 0] - terms[right, 0])
         if use_tension:
             gamma = tension[j]
             along += gamma
-            tension_rate[j] = shape_tension.tension_rate(gamma, zeta_director, left, right, tx, ty,
-                                                         inv_tau)
+            tension_rate[j] = shape_tension.tension_rate(gamma, terms, left, right, tx, ty, inv_tau)
         else:
             tension_rate[j] = 0.0
         fa_x = along * tx
@@ -102,8 +101,7 @@ def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_ra
     cell_terms(tissue, geom, work, params, flags)
     inv_tau = shape_tension.rate_constant(params) if use_tension else 0.0
     junction_forces(tissue.junction_alive, tissue.he_cell, tissue.he_origin, geom.edge,
-                    geom.length, work.de_da, work.de_dp, tension, work.zeta_director, use_tension,
-                    inv_tau, force, tension_rate)
+                    geom.length, work.cell_terms, tension, use_tension, inv_tau, force, tension_rate)
 
 
 @kernel

@@ -7,7 +7,8 @@ is the angle between the junction and a cell's director; the force is ``-gamma_j
 junction's unit vector t, ``cos 2theta = (t_x^2 - t_y^2) cos 2psi + 2 t_x t_y sin 2psi``: no
 trigonometry. A director-less cell stores (0, 0) and so contributes nothing.
 
-Per cell it prepares ``zeta_c * director_c`` once, so each junction reads two numbers per cell.
+Per cell it prepares ``zeta_c * director_c`` once, in columns 2 and 3 of the per-cell terms
+(see ``compose``), so each junction reads one cache line per cell.
 """
 from vertex_env._jit import inline_kernel, kernel
 
@@ -15,9 +16,9 @@ from ..parameters import TAU
 
 
 @inline_kernel
-def prepare_cell(tissue, geom, c, zeta_director):
-    zeta_director[c, 0] = tissue.zeta[c] * geom.director[c, 0]
-    zeta_director[c, 1] = tissue.zeta[c] * geom.director[c, 1]
+def prepare_cell(tissue, geom, c, terms):
+    terms[c, 2] = tissue.zeta[c] * geom.director[c, 0]
+    terms[c, 3] = tissue.zeta[c] * geom.director[c, 1]
 
 
 @inline_kernel
@@ -26,17 +27,16 @@ def rate_constant(params):
 
 
 @inline_kernel
-def target_tension(zeta_director, left, right, tx, ty):
+def target_tension(terms, left, right, tx, ty):
     c2 = tx * tx - ty * ty
     s2 = 2.0 * tx * ty
-    return -0.5 * (c2 * (zeta_director[left, 0] + zeta_director[right, 0])
-                   + s2 * (zeta_director[left, 1] + zeta_director[right, 1]))
+    return -0.5 * (c2 * (terms[left, 2] + terms[right, 2]) + s2 * (terms[left, 3] + terms[right, 3]))
 
 
 @inline_kernel
-def tension_rate(gamma, zeta_director, left, right, tx, ty, inv_tau):
+def tension_rate(gamma, terms, left, right, tx, ty, inv_tau):
     """d gamma_j / dt = -(gamma_j - gamma0_j) / tau."""
-    return (target_tension(zeta_director, left, right, tx, ty) - gamma) * inv_tau
+    return (target_tension(terms, left, right, tx, ty) - gamma) * inv_tau
 
 
 @kernel
