@@ -226,17 +226,17 @@ def test_directed_order_definition():
 def test_defect_placement_reward_terms(monkeypatch):
     """placement = exp(-d^2 / 2 sigma^2) for the nearest +1; stray = -0.02 sum |q| of others."""
     import vertex_env.envs.base as base
-    from vertex_env.observables import Defect
 
     env = make("vertex_env/DefectPlacement-v0", target=(0.25, 0.5))
     env.reset(seed=0)
     box = env.unwrapped.sim.box
     tx, ty = 0.25 * box[0], 0.5 * box[1]
-    fake = [Defect(1.0, tx + 1.0, ty, "vortex", None, None, -0.8),
-            Defect(1.0, (tx - 3.0) % box[0], ty, "aster", None, None, 0.9),
-            Defect(-0.5, tx, ty + 2.0, None, None, None, 0.0),
-            Defect(-1.0, (tx + box[0] / 2) % box[0], 0.0, None, None, None, 0.0)]  # farthest
-    monkeypatch.setattr(base, "find_defects", lambda sim: list(fake))
+    fake = np.array([(1.0, tx + 1.0, ty, 1, -0.8),               # vortex at d = 1
+                     (1.0, (tx - 3.0) % box[0], ty, 2, 0.9),     # aster at d = 3
+                     (-0.5, tx, ty + 2.0, 0, 0.0),               # d = 2
+                     (-1.0, (tx + box[0] / 2) % box[0], 0.0, 0, 0.0)],  # the farthest
+                    dtype=base.TABLE_DTYPE)
+    monkeypatch.setattr(base, "find_defects", lambda sim: fake.copy())
     obs, r, *_, info = env.step(np.zeros((4, 4), np.float32))
     terms = info["reward_terms"]
     assert terms["placement"] == pytest.approx(np.exp(-1.0 / (2 * 2.0**2)))
@@ -252,3 +252,32 @@ def test_defect_placement_reward_terms(monkeypatch):
     env2.reset(seed=0)
     _, _, _, _, info = env2.step(np.zeros((4, 4), np.float32))
     assert info["target_distance"] == pytest.approx(3.0)
+
+
+def test_defect_records_fallback_matches_table(monkeypatch):
+    """Without observables.defect_table the env converts the defects() records identically."""
+    import vertex_env.envs.base as base
+    import vertex_env.observables as observables
+
+    env = make("vertex_env/DefectPlacement-v0")
+    env.reset(seed=0)
+    env.step(np.zeros((4, 4), np.float32))
+    sim = env.unwrapped.sim
+    table = base.find_defects(sim)
+    monkeypatch.delattr(observables, "defect_table")
+    converted = base.find_defects(sim)
+    assert len(table) == len(converted) > 0
+    for name in base.TABLE_DTYPE.names:
+        assert np.array_equal(table[name], converted[name]), name
+
+
+def test_sync_vector_env():
+    envs = gym.make_vec("vertex_env/Nematic-v0", num_envs=2, vectorization_mode="sync",
+                        nx=8, ny=8, episode_steps=3)
+    obs, info = envs.reset(seed=0)
+    assert obs["nematic"].shape == (2, 2, 8, 8)
+    assert info["scene_seed"][0] != info["scene_seed"][1]
+    for _ in range(4):  # crosses an autoreset
+        obs, r, term, trunc, info = envs.step(envs.action_space.sample())
+    assert r.shape == (2,) and np.all(np.isfinite(r))
+    envs.close()

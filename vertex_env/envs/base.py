@@ -19,7 +19,6 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..observables import defects as find_defects
 from ..observables import nematic_order
 from ..simulation import NumericalInstabilityError, Simulation
 from .config import (COMMON_RULES, SPACE_KEYS, ConfigError, build_scene, merge_config,
@@ -27,6 +26,23 @@ from .config import (COMMON_RULES, SPACE_KEYS, ConfigError, build_scene, merge_c
 
 MAX_CHARGE = 2.0  # charges in the defect table are clipped to [-2, 2]
 DEFECT_COLUMNS = ("charge", "x", "y", "alignment")
+KIND_CODES = {None: 0, "vortex": 1, "aster": 2}  # the codes of observables.defect_table
+TABLE_DTYPE = np.dtype([("charge", "f8"), ("x", "f8"), ("y", "f8"), ("kind", "i1"),
+                        ("alignment", "f8")])
+
+
+def find_defects(sim) -> np.ndarray:
+    """The paper's defects of ``sim`` as a structured array with (at least) the fields of
+    ``TABLE_DTYPE``: ``observables.defect_table``, or the ``observables.defects`` records."""
+    from .. import observables
+
+    if hasattr(observables, "defect_table"):
+        return observables.defect_table(sim)
+    found = observables.defects(sim)
+    table = np.zeros(len(found), TABLE_DTYPE)
+    for k, r in enumerate(found):
+        table[k] = (r.charge, r.x, r.y, KIND_CODES[r.kind], r.alignment)
+    return table
 
 
 def common_defaults() -> dict:
@@ -77,6 +93,11 @@ class VertexEnv(gym.Env):
         self._failure = None
         self._episode = -1
         self._step_count = 0
+
+    @property
+    def name(self) -> str:
+        """The registered id this env was made with (the class default otherwise)."""
+        return self.spec.id if self.spec is not None else self.env_name
 
     @property
     def _rules(self) -> dict:
@@ -160,18 +181,18 @@ class VertexEnv(gym.Env):
             if np.isscalar(action) and self._action_shape == (1,):
                 action = np.asarray([action], np.float64)
             else:
-                raise ValueError(f"{self.env_name}: action must be an array of shape "
+                raise ValueError(f"{self.name}: action must be an array of shape "
                                  f"{self._action_shape}, got {type(action).__name__}")
         if not np.issubdtype(action.dtype, np.floating):
-            raise ValueError(f"{self.env_name}: action must hold floats (float32 or float64) "
+            raise ValueError(f"{self.name}: action must hold floats (float32 or float64) "
                              f"in [-1, 1], got dtype {action.dtype}")
         if action.shape != self._action_shape:
             hint = ("one value per region, rows = y, columns = x" if
                     self.config["action_mode"] == "regions" else "one value per cell")
-            raise ValueError(f"{self.env_name}: action must have shape {self._action_shape} "
+            raise ValueError(f"{self.name}: action must have shape {self._action_shape} "
                              f"({hint}), got {action.shape}")
         if not np.all(np.isfinite(action)):
-            raise ValueError(f"{self.env_name}: action contains NaN or inf: {action!r}")
+            raise ValueError(f"{self.name}: action contains NaN or inf: {action!r}")
         return action
 
     def _cell_zeta(self, action) -> np.ndarray:
@@ -179,15 +200,14 @@ class VertexEnv(gym.Env):
         z = self.zeta_for_action(action)
         if self.config["action_mode"] == "cells":
             return z
-        if self.config["region_update"] == "step":
-            self._region_of_cell = self._bin_cells(self.config["regions"])
+        # with region_update="step", _measure re-binned the cells at the current state
         return z.reshape(-1)[self._region_of_cell]
 
-    def _bin_cells(self, shape) -> np.ndarray:
+    def _bin_cells(self, shape, centre=None) -> np.ndarray:
         """Flat bin index (row = y, column = x) of every cell's wrapped centre on a grid."""
         ny, nx = shape
         box = self.sim.tissue.box
-        c = self.sim.geometry().centre
+        c = self.sim.geometry().centre if centre is None else centre
         fx = np.mod(c[:, 0], box[0]) * (nx / box[0])
         fy = np.mod(c[:, 1], box[1]) * (ny / box[1])
         ix = np.minimum(fx.astype(np.int64), nx - 1)
@@ -234,16 +254,16 @@ class VertexEnv(gym.Env):
         self._last_defects = None
         m = self._measure()
         self._prev = m
-        info = self._info(m, terms={}, t1_step=0)
+        info = self._info(m, terms={})
         if self.render_mode == "human":
             self.render()
         return self._observation(), info
 
     def step(self, action):
         if self.sim is None:
-            raise RuntimeError(f"{self.env_name}: call reset() before step()")
+            raise RuntimeError(f"{self.name}: call reset() before step()")
         if self._failure is not None:
-            raise RuntimeError(f"{self.env_name}: the episode ended with a numerical failure; "
+            raise RuntimeError(f"{self.name}: the episode ended with a numerical failure; "
                                "call reset()")
         action = self._check_action(action)
         zeta = self._cell_zeta(action)
@@ -259,23 +279,22 @@ class VertexEnv(gym.Env):
             terms = self._reward_terms(m, self._prev, zeta)
         else:
             terms = {"failure": -float(self.config["failure_penalty"])}
-            self._failure = {"reason": failure.reason, "message": str(failure),
+            reason = failure.reason or "numerical instability"
+            self._failure = {"reason": reason, "message": str(failure),
                              "time": failure.time, "integrator_step": failure.step,
                              "env_step": self._step_count, "episode": self._episode,
                              "cells": list(failure.cells), "junctions": list(failure.junctions),
                              "action": np.asarray(action, np.float64).tolist()}
         reward = float(sum(terms.values()))
         self._prev = m
-        t1_total = len(self.sim.t1_events)
-        info = self._info(m, terms, t1_step=t1_total - self._t1_last)
-        self._t1_last = t1_total
+        info = self._info(m, terms)
         terminated = failure is not None
         truncated = (not terminated) and self._step_count >= self.config["episode_steps"]
         if failure is not None:
-            info["failure"] = failure.reason
+            info["failure"] = self._failure["reason"]
             info["failure_message"] = str(failure)
             if self.config["failure_dir"] is not None:
-                name = (f"{self.env_name.split('/')[-1]}-seed{self._scene.seed}-"
+                name = (f"{self.name.split('/')[-1]}-seed{self._scene.seed}-"
                         f"ep{self._episode}-step{self._step_count}.npz")
                 info["failure_checkpoint"] = str(self.save_failure(
                     Path(self.config["failure_dir"]) / name))
@@ -296,7 +315,9 @@ class VertexEnv(gym.Env):
         box = sim.tissue.box
         gy, gx = self.config["grid"]
         n_bins = gy * gx
-        idx = self._bin_cells((gy, gx))
+        idx = self._bin_cells((gy, gx), geom.centre)
+        if self.config["action_mode"] == "regions" and self.config["region_update"] == "step":
+            self._region_of_cell = self._bin_cells(self.config["regions"], geom.centre)
         count = np.bincount(idx, minlength=n_bins).astype(np.float64)
         denom = np.maximum(count, 1.0)
         d = geom.director
@@ -329,16 +350,17 @@ class VertexEnv(gym.Env):
         mask = self._obs["defect_mask"]
         table[:] = 0.0
         mask[:] = 0.0
-        for k, rec in enumerate(found[: len(mask)]):
-            table[k, 0] = np.clip(rec.charge, -MAX_CHARGE, MAX_CHARGE)
-            table[k, 1] = np.mod(rec.x, box[0]) / box[0]
-            table[k, 2] = np.mod(rec.y, box[1]) / box[1]
-            table[k, 3] = np.clip(rec.alignment, -1.0, 1.0)
-            mask[k] = 1.0
+        n = min(len(found), len(mask))
+        rows = found[:n]
+        table[:n, 0] = np.clip(rows["charge"], -MAX_CHARGE, MAX_CHARGE)
+        table[:n, 1] = np.mod(rows["x"], box[0]) / box[0]
+        table[:n, 2] = np.mod(rows["y"], box[1]) / box[1]
+        table[:n, 3] = np.clip(rows["alignment"], -1.0, 1.0)
+        mask[:n] = 1.0
 
     def _order_defects(self, found, m):
         """Rows of the defect table: highest charge first, then by y, then x."""
-        return sorted(found, key=lambda r: (-r.charge, r.y, r.x))
+        return found[np.lexsort((found["x"], found["y"], -found["charge"]))]
 
     def _observation(self):
         out = {}
@@ -349,14 +371,16 @@ class VertexEnv(gym.Env):
             return spaces.flatten(self.dict_observation_space, out)
         return out
 
-    def _info(self, m, terms, t1_step) -> dict:
+    def _info(self, m, terms) -> dict:
         found = m["defects"]
+        t1_total = len(self.sim.t1_events)
+        t1_step, self._t1_last = t1_total - self._t1_last, t1_total
         info = {
             "S": m["S"],
             "reward_terms": dict(terms),
             "defect_count": -1 if found is None else len(found),
-            "plus_one_count": -1 if found is None else sum(1 for r in found if r.charge == 1.0),
-            "t1_count": len(self.sim.t1_events) - self._t1_start,
+            "plus_one_count": -1 if found is None else int(np.sum(found["charge"] == 1.0)),
+            "t1_count": t1_total - self._t1_start,
             "t1_step": int(t1_step),
             "t": self.sim.t,
             "step": self._step_count,
@@ -381,10 +405,10 @@ class VertexEnv(gym.Env):
         ``NumericalInstabilityError`` again.
         """
         if self._failure is None:
-            raise RuntimeError(f"{self.env_name}: no numerical failure in this episode to save")
+            raise RuntimeError(f"{self.name}: no numerical failure in this episode to save")
         path = Path(path)
         saved = self.sim.save(path)
-        record = {"env": self.env_name, "failure": self._failure,
+        record = {"env": self.name, "failure": self._failure,
                   "scene": self._scene.to_dict(), "config": _jsonable(self.config)}
         saved.with_suffix(".json").write_text(json.dumps(record, indent=2))
         return saved
@@ -396,7 +420,7 @@ class VertexEnv(gym.Env):
                             "'rgb_array' or 'human' to gymnasium.make")
             return None
         if self.sim is None:
-            raise RuntimeError(f"{self.env_name}: call reset() before render()")
+            raise RuntimeError(f"{self.name}: call reset() before render()")
         if self._renderer is None or not np.allclose(self._renderer.box, self.sim.tissue.box):
             from .render import TissueRenderer
 

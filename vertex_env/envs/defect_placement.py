@@ -7,7 +7,7 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from .base import VertexEnv, common_defaults
+from .base import KIND_CODES, VertexEnv, common_defaults
 from .config import ConfigError, check_choice, check_float, check_pair
 
 
@@ -55,6 +55,24 @@ class DefectPlacementEnv(VertexEnv):
     * ``activity`` (weight 0): ``-<|zeta_c|> / max(|lo|, |hi|)``.
     * ``failure``: ``-failure_penalty`` on a failed step (replaces the other terms).
 
+    ## Tissue
+
+    24 x 24 cells by default (p0 = 3.2, zeta = -0.18): on a 16 x 16 box a few +1 defects are
+    almost always within reach of any point, so uniform zeta alone "succeeds" 44% of the time;
+    at 24 x 24 a chance hit is rarer and control shows.
+
+    ## Uncontrolled baselines (24 x 24, 100 steps, random targets, mean of 8 seeds)
+
+    | constant action (zeta)  | return        | fraction of steps with is_success |
+    |-------------------------|---------------|-----------------------------------|
+    | 0 (-0.18)               | -13.1 +- 10.5 | 0.24                              |
+    | -1 (-0.36)              | -21.2 +- 7.6  | 0.08                              |
+    | +1 (0, passive)         | -20.3 +- 9.5  | 0.17                              |
+
+    The stray term dominates these returns (about 20-30 units of stray charge at 24 x 24). The
+    hand-written disk pattern of ``examples/scripted_defect.py`` (target at the centre, seed 1)
+    returns +25 with a +1 defect within 2 of the target in 55% of its steps.
+
     ## Episode end
 
     Truncation after ``episode_steps`` = 100 control steps (100 time units: a +1 defect needs
@@ -68,7 +86,8 @@ class DefectPlacementEnv(VertexEnv):
 
     ## Arguments
 
-    The ``NematicEnv`` options (without ``direction``; the default ``episode_steps`` is 100) and
+    The ``NematicEnv`` options (without ``direction``; defaults here: 24 x 24 cells,
+    ``episode_steps`` = 100) and
     ``target`` ("random" | (fx, fy)), ``target_kind`` ("any" | "vortex" | "aster"),
     ``target_sigma`` (2.0), ``success_radius`` (2.0); ``reward_weights`` over ``placement``,
     ``stray``, ``activity``.
@@ -89,6 +108,7 @@ class DefectPlacementEnv(VertexEnv):
     @classmethod
     def default_config(cls) -> dict:
         cfg = common_defaults()
+        cfg["scene"] = {**cfg["scene"], "nx": 24, "ny": 24}
         cfg["episode_steps"] = 100
         cfg["target"] = "random"
         cfg["target_kind"] = "any"
@@ -116,34 +136,29 @@ class DefectPlacementEnv(VertexEnv):
         return True
 
     def _distances(self, found, box):
-        if not found:
-            return np.zeros(0)
-        p = np.array([[r.x, r.y] for r in found])
-        d = p - self.target
+        d = np.stack([found["x"], found["y"]], axis=1) - self.target
         d -= box * np.round(d / box)
         return np.hypot(d[:, 0], d[:, 1])
 
     def _task_measure(self, m):
         found, box = m["defects"], m["box"]
         dist = self._distances(found, box)
+        ok = found["charge"] == 1.0
         kind = self.config["target_kind"]
-        ok = np.array([r.charge == 1.0 and (kind == "any" or r.kind == kind) for r in found],
-                      bool)
+        if kind != "any":
+            ok &= found["kind"] == KIND_CODES[kind]
+        stray = np.abs(found["charge"])
         if ok.any():
             best = int(np.flatnonzero(ok)[np.argmin(dist[ok])])
             m["target_distance"] = float(dist[best])
-            m["matched"] = best
+            stray[best] = 0.0
         else:
             m["target_distance"] = math.inf
-            m["matched"] = -1
-        m["stray_charge"] = float(sum(abs(r.charge) for k, r in enumerate(found)
-                                      if k != m["matched"]))
+        m["stray_charge"] = float(stray.sum())
         m["distance_to_target"] = dist
 
     def _order_defects(self, found, m):
-        dist = m["distance_to_target"]
-        order = sorted(range(len(found)), key=lambda k: (dist[k], -found[k].charge))
-        return [found[k] for k in order]
+        return found[np.lexsort((-found["charge"], m["distance_to_target"]))]
 
     def _task_observe(self, m):
         self._obs["target"][:] = self.target_fraction

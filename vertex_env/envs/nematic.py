@@ -46,8 +46,9 @@ class NematicEnv(VertexEnv):
 
     ## Observation space
 
-    A ``Dict`` (or, with ``flat=True``, its ``gymnasium.spaces.flatten`` in the key order
-    listed by ``env.unwrapped.flat_layout``). Every entry is float32; grids have shape
+    A ``Dict`` (keys in alphabetical order, as ``gymnasium.spaces.Dict`` sorts them) or, with
+    ``flat=True``, its ``gymnasium.spaces.flatten``: one float32 vector whose slices are listed by
+    ``env.unwrapped.flat_layout`` (``{key: (slice, shape)}``). Every entry is float32; grids have shape
     ``grid = (gy, gx)`` = (8, 8), index ``[row = y bin, column = x bin]``, row 0 at the bottom,
     bins of the box (cells assigned by their wrapped centre; an empty bin reads 0).
 
@@ -79,7 +80,21 @@ class NematicEnv(VertexEnv):
     * ``failure``: ``-failure_penalty`` (default 1) on the step where the simulation failed
       (replaces the other terms).
 
-    A NaN order (no pair of cells with directors) counts as 0.
+    A NaN order (no pair of cells with directors) counts as 0. ``S`` measures director angles
+    only, not how elongated the cells are: a passive tissue (zeta = 0) at p0 = 3.2 relaxes towards
+    nearly regular hexagons whose small residual anisotropies align, and reaches S ~ 0.4 within
+    50 time units with kappa ~ 0. The ``elongation`` grid shows the difference.
+
+    ## Uncontrolled baselines (16 x 16, 50 steps, mean of 8 seeds)
+
+    | constant action (zeta)  | return | S at t = 0, 25, 50   |
+    |-------------------------|--------|----------------------|
+    | 0 (-0.18, the paper's)  | 13.0   | -0.14, 0.27, 0.40    |
+    | -1 (-0.36)              | 16.1   | -0.14, 0.35, 0.42    |
+    | +1 (0, passive)         | 7.2    | -0.14, 0.16, 0.39    |
+
+    NematicDirected-v0: returns between -3 and +0.3 (S_phi ~ 0: uniform activity picks no
+    direction). ``examples/constant_zeta_baseline.py`` reproduces these.
 
     ## Episode end
 

@@ -186,6 +186,7 @@ class TissueRenderer:
 
     # ------------------------------------------------------------------ frames
     def frame(self, sim, defects=None, target=None):
+        """``defects``: a structured array with fields charge, x, y, kind (1 = vortex)."""
         h, w = self.size
         verts, sides, centres = self._cell_polygons(sim)
         geom = sim.geometry()
@@ -215,12 +216,11 @@ class TissueRenderer:
 
         r = max(4.0, 0.55 * self.scale)
         line = 2 if r >= 6 else 1
-        found = list(defects or ())
-        if found:
-            q = np.array([rec.charge for rec in found])
-            vortex = np.array([rec.kind == "vortex" for rec in found])
-            p = self._to_pixels(np.array([[rec.x % self.box[0], rec.y % self.box[1]]
-                                          for rec in found]))
+        if defects is not None and len(defects):
+            q = defects["charge"]
+            vortex = defects["kind"] == 1  # observables.defect_table: 1 = vortex
+            p = self._to_pixels(np.stack([defects["x"] % self.box[0],
+                                          defects["y"] % self.box[1]], axis=1))
             self._ring(p[q == 1.0], r, BLUE, line)
             self._stamp(p[(q == 1.0) & vortex], BLUE, max(3, int(r / 2)))
             self._stamp(p[(q > 0) & (q != 1.0)], BLUE, max(3, int(r / 2)))
