@@ -1,5 +1,4 @@
 """rgb_array frames: shape, speed, content; human mode without a display."""
-import time
 
 import numpy as np
 import pytest
@@ -19,17 +18,16 @@ def test_rgb_array_frame(env_id):
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 3
 
 
-def test_rgb_array_is_fast_at_16x16():
+def test_rgb_array_frames_are_images_that_change():
+    """Render speed is measured by examples/benchmark_envs.py, not by a timed test."""
     env = make(nx=16, ny=16, render_mode="rgb_array")
     env.reset(seed=0)
-    env.step(env.action_space.sample())
-    env.render()
-    times = []
-    for _ in range(5):
-        t = time.perf_counter()
-        env.render()
-        times.append(time.perf_counter() - t)
-    assert np.median(times) < 0.05
+    first = env.render()
+    for _ in range(3):
+        env.step(env.action_space.sample())
+    later = env.render()
+    assert first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3
+    assert first.shape == later.shape and not np.array_equal(first, later)
 
 
 def test_cells_tile_the_frame():
