@@ -11,6 +11,7 @@ from collections import namedtuple
 import numpy as np
 from vertex_env._jit import kernel
 
+from .mesh.halfedge import COUNTER_EVENTS, EVENT_RESOLVE
 from .parameters import BAD_CELL, BAD_EDGE, OK, TOO_MANY_SIDES
 
 GEOMETRY_FIELDS = (
@@ -66,23 +67,28 @@ def build_cell_table(tissue, geom):
 
 
 @kernel
+def one_junction(tissue, pos, geom, j):
+    """Edge vector and length of junction j; returns the length."""
+    h = 2 * j
+    a = tissue.he_origin[h]
+    b = tissue.he_origin[h + 1]
+    ex = pos[b, 0] + tissue.he_shift[h, 0] * tissue.box[0] - pos[a, 0]
+    ey = pos[b, 1] + tissue.he_shift[h, 1] * tissue.box[1] - pos[a, 1]
+    length = np.sqrt(ex * ex + ey * ey)
+    geom.edge[j, 0] = ex
+    geom.edge[j, 1] = ey
+    geom.length[j] = length
+    return length
+
+
+@kernel
 def junction_geometry(tissue, pos, geom, max_edge):
     """Edge vectors and lengths; returns BAD_EDGE at the first non-finite or over-long edge."""
-    lx = tissue.box[0]
-    ly = tissue.box[1]
     status = OK
     for j in range(tissue.junction_alive.shape[0]):
         if tissue.junction_alive[j] == 0:
             continue
-        h = 2 * j
-        a = tissue.he_origin[h]
-        b = tissue.he_origin[h + 1]
-        ex = pos[b, 0] + tissue.he_shift[h, 0] * lx - pos[a, 0]
-        ey = pos[b, 1] + tissue.he_shift[h, 1] * ly - pos[a, 1]
-        length = np.sqrt(ex * ex + ey * ey)
-        geom.edge[j, 0] = ex
-        geom.edge[j, 1] = ey
-        geom.length[j] = length
+        length = one_junction(tissue, pos, geom, j)
         if not length < max_edge and status == OK:
             status = BAD_EDGE
             geom.diag[1] = j
@@ -90,54 +96,60 @@ def junction_geometry(tissue, pos, geom, max_edge):
 
 
 @kernel
+def one_cell(tissue, pos, geom, c, with_shape):
+    """Area and perimeter of cell c (and centre, gyration, director with ``with_shape``),
+    walking its row of the cell table so positions are unwrapped around the cell; returns
+    whether its area is a positive finite number."""
+    n = geom.sides[c]
+    ux = 0.0
+    uy = 0.0
+    area2 = 0.0
+    perimeter = 0.0
+    sx = 0.0
+    sy = 0.0
+    sxx = 0.0
+    sxy = 0.0
+    syy = 0.0
+    for k in range(n):
+        h = np.int64(geom.cell_edges[c, k])
+        j = h >> 1
+        sign = 1.0 - 2.0 * (h & 1)
+        ex = sign * geom.edge[j, 0]
+        ey = sign * geom.edge[j, 1]
+        if with_shape:
+            sx += ux
+            sy += uy
+            sxx += ux * ux
+            sxy += ux * uy
+            syy += uy * uy
+        area2 += ux * ey - uy * ex
+        perimeter += geom.length[j]
+        ux += ex
+        uy += ey
+    geom.area[c] = 0.5 * area2
+    geom.perimeter[c] = perimeter
+    if with_shape:
+        inv_n = 1.0 / n
+        mx = sx * inv_n
+        my = sy * inv_n
+        v0 = tissue.he_origin[np.int64(geom.cell_edges[c, 0])]
+        geom.centre[c, 0] = pos[v0, 0] + mx
+        geom.centre[c, 1] = pos[v0, 1] + my
+        geom.gyration[c, 0] = sxx * inv_n - mx * mx
+        geom.gyration[c, 1] = sxy * inv_n - mx * my
+        geom.gyration[c, 2] = syy * inv_n - my * my
+    return geom.area[c] > 0.0
+
+
+@kernel
 def cell_geometry(tissue, pos, geom, with_shape):
     """Areas and perimeters; with ``with_shape`` also centres, gyration tensors, directors and
     elongation (the step loop of a passive scene needs none of these).
-
-    Walks each cell's row of the cell table, so positions are unwrapped around the cell.
     Returns BAD_CELL at the first cell whose area is not a positive finite number.
     """
     status = OK
     for c in range(tissue.cell_he.shape[0]):
-        n = geom.sides[c]
-        ux = 0.0
-        uy = 0.0
-        area2 = 0.0
-        perimeter = 0.0
-        sx = 0.0
-        sy = 0.0
-        sxx = 0.0
-        sxy = 0.0
-        syy = 0.0
-        for k in range(n):
-            h = np.int64(geom.cell_edges[c, k])
-            j = h >> 1
-            sign = 1.0 - 2.0 * (h & 1)
-            ex = sign * geom.edge[j, 0]
-            ey = sign * geom.edge[j, 1]
-            if with_shape:
-                sx += ux
-                sy += uy
-                sxx += ux * ux
-                sxy += ux * uy
-                syy += uy * uy
-            area2 += ux * ey - uy * ex
-            perimeter += geom.length[j]
-            ux += ex
-            uy += ey
-        geom.area[c] = 0.5 * area2
-        geom.perimeter[c] = perimeter
-        if with_shape:
-            inv_n = 1.0 / n
-            mx = sx * inv_n
-            my = sy * inv_n
-            v0 = tissue.he_origin[np.int64(geom.cell_edges[c, 0])]
-            geom.centre[c, 0] = pos[v0, 0] + mx
-            geom.centre[c, 1] = pos[v0, 1] + my
-            geom.gyration[c, 0] = sxx * inv_n - mx * mx
-            geom.gyration[c, 1] = sxy * inv_n - mx * my
-            geom.gyration[c, 2] = syy * inv_n - my * my
-        if not geom.area[c] > 0.0 and status == OK:
+        if not one_cell(tissue, pos, geom, c, with_shape) and status == OK:
             status = BAD_CELL
             geom.diag[1] = c
     if with_shape:
@@ -146,21 +158,68 @@ def cell_geometry(tissue, pos, geom, with_shape):
 
 
 @kernel
+def one_director(geom, c):
+    """Director (cos 2psi, sin 2psi) and elongation of cell c from its gyration tensor,
+    branch-free so the square roots and divisions of successive cells overlap."""
+    gxx = geom.gyration[c, 0]
+    gxy = geom.gyration[c, 1]
+    gyy = geom.gyration[c, 2]
+    dxx = gxx - gyy
+    spread = np.sqrt(dxx * dxx + 4.0 * gxy * gxy)  # g1 - g2
+    trace = gxx + gyy  # g1 + g2
+    has = spread > ISOTROPY_TOLERANCE * trace and spread > 0.0
+    inv_spread = 1.0 / spread if has else 0.0
+    geom.director[c, 0] = dxx * inv_spread
+    geom.director[c, 1] = 2.0 * gxy * inv_spread
+    geom.elongation[c] = spread / trace if has else 0.0
+
+
+@kernel
 def directors(geom):
-    """Director (cos 2psi, sin 2psi) and elongation from the gyration tensor, branch-free so the
-    square roots and divisions of successive cells overlap."""
     for c in range(geom.gyration.shape[0]):
-        gxx = geom.gyration[c, 0]
-        gxy = geom.gyration[c, 1]
-        gyy = geom.gyration[c, 2]
-        dxx = gxx - gyy
-        spread = np.sqrt(dxx * dxx + 4.0 * gxy * gxy)  # g1 - g2
-        trace = gxx + gyy  # g1 + g2
-        has = spread > ISOTROPY_TOLERANCE * trace and spread > 0.0
-        inv_spread = 1.0 / spread if has else 0.0
-        geom.director[c, 0] = dxx * inv_spread
-        geom.director[c, 1] = 2.0 * gxy * inv_spread
-        geom.elongation[c] = spread / trace if has else 0.0
+        one_director(geom, c)
+
+
+@kernel
+def refresh_around_vertex(tissue, pos, geom, v, max_edge):
+    """Recompute the junctions of vertex v's fan; False if one is broken."""
+    h0 = tissue.vertex_he[v]
+    h = h0
+    ok = True
+    while True:
+        j = h >> 1
+        if not one_junction(tissue, pos, geom, j) < max_edge:
+            geom.diag[1] = j
+            ok = False
+        h = tissue.he_prev[h] ^ 1
+        if h == h0:
+            break
+    return ok
+
+
+@kernel
+def refresh_after_events(tissue, pos, geom, first_event, max_edge, with_shape):
+    """Local geometry update after the T1 events logged since ``first_event``: the junctions
+    around each changed vertex and the four cells of each event (the same formulas as the full
+    passes, so the result is bit-identical to recomputing everything)."""
+    last = min(tissue.counters[COUNTER_EVENTS], tissue.events.shape[0])
+    for k in range(first_event, last):
+        v = np.int64(tissue.events[k, 2])
+        if not refresh_around_vertex(tissue, pos, geom, v, max_edge):
+            return BAD_EDGE
+        if tissue.events[k, 1] == EVENT_RESOLVE:
+            w = tissue.he_origin[2 * np.int64(tissue.events[k, 7]) + 1]
+            if not refresh_around_vertex(tissue, pos, geom, w, max_edge):
+                return BAD_EDGE
+    for k in range(first_event, last):
+        for col in range(3, 7):
+            c = np.int64(tissue.events[k, col])
+            if not one_cell(tissue, pos, geom, c, with_shape):
+                geom.diag[1] = c
+                return BAD_CELL
+            if with_shape:
+                one_director(geom, c)
+    return OK
 
 
 @kernel

@@ -19,13 +19,13 @@ import numpy as np
 from vertex_env._jit import kernel
 
 from . import t1
-from .effects import N_CALL_COUNTERS, SHAPE_TENSION, T1
+from .effects import N_CALL_COUNTERS, NEED_SHAPE, SHAPE_TENSION, T1
 from .effects.compose import evaluate_rates, geometry
-from .geometry import rebuild_cell_row
+from .geometry import rebuild_cell_row, refresh_after_events
 from .integrators import (ADAPTIVE, EULER, MAX_STAGES, NEEDS_WRAP, adaptive_update, euler_update,
                           fixed_rk_update)
 from .mesh.halfedge import COUNTER_EVENTS, COUNTER_STEP, wrap_vertices
-from .parameters import (BAD_TENSION, BAD_TOPOLOGY, INTEGRATOR_SHIFT, LOG_FULL, OK,
+from .parameters import (BAD_TENSION, BAD_TOPOLOGY, INTEGRATOR_SHIFT, LOG_FULL, MAX_EDGE, OK,
                          TOO_MANY_SIDES)
 
 WORK_FIELDS = ("force", "tension_rate", "cell_terms", "pos_prev",
@@ -108,8 +108,10 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end):
             if changes > 0:
                 if not refresh_cell_rows(tissue, geom, first_event):
                     return TOO_MANY_SIDES, s
-                status = geometry(tissue, tissue.pos, geom, work, params, flags)
+                status = refresh_after_events(tissue, tissue.pos, geom, first_event,
+                                              params[MAX_EDGE], (flags & NEED_SHAPE) != 0)
                 if status != OK:
+                    geom.diag[0] = status
                     return status, s
         if scheme == EULER:
             evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.force,

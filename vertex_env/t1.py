@@ -21,7 +21,7 @@ from vertex_env._jit import kernel
 from .mesh.halfedge import (COUNTER_EVENTS, COUNTER_FREE_J, COUNTER_FREE_V, COUNTER_HOLDS,
                             COUNTER_STEP, EVENT_MERGE, EVENT_RESOLVE, ccw_next, edge_vector)
 from .parameters import DT, HOLD, L0, L_NEW, MAX_EDGE
-from .geometry import junction_geometry
+from .geometry import refresh_around_vertex
 from .effects import CALL_T1_SCAN
 
 
@@ -256,13 +256,15 @@ def apply(tissue, geom, work, params, pos):
             tissue.holds[i] = tissue.holds[last]
             tissue.holds[last] = -1
             tissue.counters[COUNTER_HOLDS] = last
+            w = tissue.he_origin[2 * k + 1]
             touched[v] = step
-            touched[tissue.he_origin[2 * k + 1]] = step
+            touched[w] = step
+            # the candidate scan below needs the new lengths around the split vertex
+            refresh_around_vertex(tissue, pos, geom, v, params[MAX_EDGE])
+            refresh_around_vertex(tissue, pos, geom, w, params[MAX_EDGE])
             changes += 1
         else:
             i += 1
-    if changes > 0:
-        junction_geometry(tissue, pos, geom, params[MAX_EDGE])
     # 2. candidates: short and shrinking; every live junction remembers its length
     work.calls[CALL_T1_SCAN] += 1
     l0 = params[L0]
