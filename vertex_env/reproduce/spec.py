@@ -186,7 +186,7 @@ class Preset:
     snapshot_times: tuple  # Fig. 1b (and Fig. 3 from the first)
     prof_size: int
     prof_seeds: int
-    prof_t: float
+    prof_t: tuple  # times at which the profiles are pooled
     prof_from_dynamics: bool  # pool the profiles in the dynamics runs of set A (no extra runs)
     phase_size: int
     phase_seeds: int
@@ -198,20 +198,20 @@ class Preset:
 
 
 PRESETS = {
-    # about 4-5 minutes of CPU on each of 2 cores (measured: docs/reproducing.md)
+    # about 1.8e9 cell-steps: ~2 minutes on 2 idle cores (measured: docs/reproducing.md)
     "quick": Preset(
-        name="quick", dyn_size=24, dyn_seeds=4, dyn_t=3000.0, snapshot_times=(300.0, 3000.0),
-        prof_size=24, prof_seeds=4, prof_t=300.0, prof_from_dynamics=True,
+        name="quick", dyn_size=24, dyn_seeds=4, dyn_t=2000.0, snapshot_times=(300.0, 2000.0),
+        prof_size=24, prof_seeds=4, prof_t=(300.0, 1000.0), prof_from_dynamics=True,
         phase_size=16, phase_seeds=1, phase_t=300.0,
         phase_p0=(3.0, 3.2, 3.4, 3.6, 3.8),
         phase_zeta=(0.0, -0.025, -0.05, -0.075, -0.1, -0.125, -0.15, -0.2, -0.25, -0.3),
         resume_default=False,
-        note="24x24 dynamics (4 runs a set, t = 3000), profiles from set A at t = 300, "
+        note="24x24 dynamics (4 runs a set, t = 2000), profiles from set A at t = 300 and 1000, "
              "16x16 sweep (1 run a point, t = 300)"),
     # the paper's sizes, run counts and times: hours to days of CPU, resumable
     "paper": Preset(
         name="paper", dyn_size=32, dyn_seeds=10, dyn_t=4.0e5, snapshot_times=(1.0e3, 1.0e4),
-        prof_size=64, prof_seeds=20, prof_t=1000.0, prof_from_dynamics=False,
+        prof_size=64, prof_seeds=20, prof_t=(1000.0,), prof_from_dynamics=False,
         phase_size=32, phase_seeds=3, phase_t=1.0e4,
         phase_p0=tuple(np.round(np.arange(3.0, 3.81, 0.1), 2).tolist()),
         phase_zeta=tuple(np.round(np.arange(0.0, -0.301, -0.02), 3).tolist()),
@@ -221,7 +221,7 @@ PRESETS = {
     # the tests' ensemble: seconds
     "tiny": Preset(
         name="tiny", dyn_size=8, dyn_seeds=2, dyn_t=5.0, snapshot_times=(2.0, 5.0),
-        prof_size=8, prof_seeds=2, prof_t=5.0, prof_from_dynamics=True,
+        prof_size=8, prof_seeds=2, prof_t=(5.0,), prof_from_dynamics=True,
         phase_size=8, phase_seeds=1, phase_t=5.0, phase_p0=(3.2, 3.6), phase_zeta=(0.0, -0.3),
         resume_default=False, note="8x8 tissues, t = 5: for the tests"),
 }
@@ -231,7 +231,7 @@ def dynamics_set(p: Preset, sets=FIG2_SETS) -> RunSet:
     runs = []
     for label, p0, zeta in sets:
         for seed in range(p.dyn_seeds):
-            prof = (p.prof_t,) if (p.prof_from_dynamics and label == sets[0][0]) else ()
+            prof = p.prof_t if (p.prof_from_dynamics and label == sets[0][0]) else ()
             runs.append(make_run(label, seed, nx=p.dyn_size, ny=p.dyn_size, p0=p0, zeta=zeta,
                                  t_end=p.dyn_t, snapshot_times=p.snapshot_times,
                                  profile_times=prof))
@@ -245,11 +245,12 @@ def dynamics_set(p: Preset, sets=FIG2_SETS) -> RunSet:
 
 def profiles_set(p: Preset, p0=3.2, zeta=-0.18) -> RunSet:
     runs = tuple(make_run("P", seed, name=f"P_s{seed}", nx=p.prof_size, ny=p.prof_size, p0=p0, zeta=zeta,
-                          t_end=p.prof_t, snapshot_times=(p.prof_t,), profile_times=(p.prof_t,),
+                          t_end=max(p.prof_t), snapshot_times=p.prof_t, profile_times=p.prof_t,
                           per_decade=6)
                  for seed in range(p.prof_seeds))
     desc = (f"Figs. 4, 5b: profiles around +1 defects, {p.prof_seeds} runs of "
-            f"{p.prof_size}x{p.prof_size} cells, p0 = {p0:g}, zeta = {zeta:g}, at t = {p.prof_t:g}")
+            f"{p.prof_size}x{p.prof_size} cells, p0 = {p0:g}, zeta = {zeta:g}, at t = "
+            f"{', '.join(f'{t:g}' for t in p.prof_t)}")
     return RunSet("profiles", "profiles", runs, desc,
                   dict(preset=p.name, profile_label="P", p0=p0, zeta=zeta))
 
