@@ -85,11 +85,6 @@ def test_a_tiling_with_a_four_fold_vertex_is_accepted_and_held():
     assert degrees(sim)[a] == 4
 
 
-@pytest.mark.xfail(strict=True, raises=NumericalInstabilityError,
-                   reason="core bug: from_cells allocates no spare vertex/junction slot, so a "
-                   "four-fold vertex read from input can never be resolved "
-                   "(NumericalInstabilityError 'T1 transition met a configuration it cannot "
-                   "resolve' when its hold ends)")
 def test_a_four_fold_vertex_from_input_is_resolved_after_the_hold():
     V, C, box = _lattice()
     V1, C1, a = collapse_edge(V, C, box, 0, 5)
@@ -188,10 +183,6 @@ def test_brick_wall_with_edges_longer_than_half_the_box_is_rejected():
     assert re.search(r"\bcells? \d+", str(info.value)), str(info.value)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="core bug: an edge longer than half the box is read as its (wrong) "
-                   "minimum image and reported as a 'clockwise or degenerate' cell, not as an "
-                   "over-long edge (MODEL.md: raise a clear error)")
 def test_edges_longer_than_half_the_box_get_a_clear_message():
     V, C, box = brick_tiling([(0.0, 0.7), (0.05, 0.65)] * 2, 1.0, 0.25)
     with pytest.raises(InvalidTilingError, match="half the box"):
@@ -205,9 +196,6 @@ def test_edge_longer_than_half_the_short_side_of_the_box_is_rejected():
         Simulation.from_cells(V, C, box, SCENE)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="core bug: this rejection names an internal junction slot "
-                   "('junction 1'), not a cell or vertex of the user's input")
 def test_edge_longer_than_half_the_short_side_names_the_cell():
     V, C, box = brick_tiling([(0.0, 0.7), (0.05, 0.65)] * 2, 1.3, 0.25)
     with pytest.raises(InvalidTilingError, match=r"\bcells? \d+|vertex \d+"):

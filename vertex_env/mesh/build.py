@@ -7,7 +7,8 @@ import math
 
 import numpy as np
 
-from .halfedge import Tissue, allocate, ccw_next, vertex_degree, wrap_vertices
+from .halfedge import (COUNTER_FREE_J, COUNTER_FREE_V, Tissue, allocate, ccw_next, vertex_degree,
+                       wrap_vertices)
 
 HEX_SIDE = math.sqrt(2.0 / (3.0 * math.sqrt(3.0)))  # side of a regular hexagon of area 1
 
@@ -102,21 +103,24 @@ def from_polygons(vertices, cells, box) -> Tissue:
         raw = pos[np.roll(cell, -1)] - pos[cell]
         shift = -np.round(raw / box).astype(np.int64)
         edge = raw + shift * box
-        if np.any(np.abs(edge) >= 0.5 * box):
-            k = int(np.flatnonzero(np.any(np.abs(edge) >= 0.5 * box, axis=1))[0])
+        too_long = np.hypot(edge[:, 0], edge[:, 1]) >= 0.5 * box.min()
+        if np.any(too_long):
+            k = int(np.flatnonzero(too_long)[0])
             raise InvalidTilingError(
                 f"cell {c}: edge {cell[k]}->{cell[(k + 1) % len(cell)]} is at least half the box "
-                "long in its minimum image; edges must be shorter than half the box")
+                f"(half its shorter side, {0.5 * box.min():.6g}) long; edges must be shorter")
         if np.any(shift.sum(axis=0) != 0):
             raise InvalidTilingError(f"cell {c} winds around the periodic box")
         poly = np.vstack([np.zeros(2), np.cumsum(edge, axis=0)[:-1]])
         area = 0.5 * np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
+        image_note = ("; or one of its edges is longer than half the box, which the minimum "
+                      "image reads the wrong way round")
         if not area > 0:
             raise InvalidTilingError(
                 f"cell {c} is clockwise or degenerate (signed area {area:.6g}); cells must be "
-                "listed counter-clockwise")
+                f"listed counter-clockwise{image_note}")
         if not _polygon_is_simple(poly):
-            raise InvalidTilingError(f"cell {c} is self-intersecting")
+            raise InvalidTilingError(f"cell {c} is self-intersecting{image_note}")
         loop = []
         for k in range(len(cell)):
             key = (int(cell[k]), int(cell[(k + 1) % len(cell)]), int(shift[k, 0]), int(shift[k, 1]))
@@ -148,7 +152,15 @@ def from_polygons(vertices, cells, box) -> Tissue:
     if 2 * nj != len(directed):
         raise InvalidTilingError("some edges are not shared by exactly two cells")
 
-    tissue = allocate(nv, nj, nc, box)
+    # a four-fold vertex of the input is resolved after the hold like a merged one: give each
+    # the free vertex and junction slot its resolution takes
+    outgoing = np.bincount([key[0] for key in directed], minlength=nv)
+    spare = int(np.sum(outgoing == 4))
+    tissue = allocate(nv + spare, nj + spare, nc, box)
+    tissue.free_vertices[:spare] = np.arange(nv, nv + spare)
+    tissue.free_junctions[:spare] = np.arange(nj, nj + spare)
+    tissue.counters[COUNTER_FREE_V] = spare
+    tissue.counters[COUNTER_FREE_J] = spare
     for c, loop in enumerate(loops):
         hs = [half_edge_of[key] for key in loop]
         for k, (key, h) in enumerate(zip(loop, hs)):
@@ -159,14 +171,13 @@ def from_polygons(vertices, cells, box) -> Tissue:
             tissue.he_prev[h] = hs[k - 1]
             tissue.vertex_he[key[0]] = h
         tissue.cell_he[c] = hs[0]
-    tissue.junction_alive[:] = 1
-    tissue.pos[:] = pos
+    tissue.junction_alive[:nj] = 1
+    tissue.pos[:nv] = pos
 
     used = np.zeros(nv, bool)
-    used[tissue.he_origin] = True
+    used[tissue.he_origin[: 2 * nj]] = True
     if not used.all():
         raise InvalidTilingError(f"vertex {int(np.flatnonzero(~used)[0])} belongs to no cell")
-    outgoing = np.bincount(tissue.he_origin, minlength=nv)
     for v in range(nv):
         degree = vertex_degree(tissue, v)
         if degree != outgoing[v]:
