@@ -13,6 +13,8 @@ from .simulation import Energy, NumericalInstabilityError, Simulation  # noqa: E
 from .mesh import InvalidTilingError, TopologyError  # noqa: E402
 from .io import CheckpointError  # noqa: E402
 from .envs import register_envs  # noqa: E402
+from .marl import parallel_env  # noqa: E402  (PettingZoo, one agent per zeta region)
+from .marl import env  # noqa: E402  (the same as an AEC env)
 
 register_envs()
 

@@ -1,0 +1,321 @@
+"""Evaluation harness: run any policy on a task over N seeds; mean and 95% confidence interval of
+the episode return, the final order S and the final defect distance to the target; a table
+(Markdown, CSV) and a plot.
+
+    from agents import evaluate, make_policy
+    results = evaluate.compare({"constant": ..., "ppo": ...}, "vertex_env/Nematic-v0",
+                               env_kwargs=dict(nx=12, ny=12), seeds=range(1000, 1010))
+    print(evaluate.markdown_table(results))
+
+    python -m agents.evaluation --env vertex_env/Nematic-v0 --nx 12 --ny 12 --episodes 10 \
+        --model runs/ppo/model.zip --out runs/ppo/eval
+
+Measures (per episode; the harness reports their mean over the seeds with a Student-t 95%
+interval, ``mean +- t_{0.975, n-1} sd / sqrt(n)``):
+
+* ``return``: the sum of the task env's reward over the episode (in the multi-agent route the
+  global task reward, ``info["task_reward"]``, whatever the agents were trained on);
+* ``final_S``: the nematic order S after the last step (``info["S"]``); ``final_S_direction``
+  on NematicDirected;
+* ``final_distance``: DefectPlacement only: the distance from the target to the nearest +1
+  defect after the last step; an episode ending with no +1 defect counts the largest distance
+  on the box (half its diagonal) so that the mean stays finite;
+* ``failed``: 1 if the episode ended in a numerical failure.
+
+Every policy sees the same seeds, so the same initial tissues (``reset(seed=s)``).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import vertex_env  # noqa: F401  (registers the ids)
+
+from .baselines import BASELINES, EnvSpec, Policy, SB3Policy
+
+DEFAULT_SEEDS = tuple(range(1000, 1010))  # away from the training seeds (small integers)
+MEASURES = ("return", "final_S", "final_S_direction", "final_distance", "failed")
+
+
+# ---------------------------------------------------------------------------- envs
+def make_env(env_id, env_kwargs=None, marl=False, marl_kwargs=None):
+    """The env a policy runs on: a Gymnasium env, or with ``marl`` the parallel env."""
+    import gymnasium as gym
+
+    env_kwargs = dict(env_kwargs or {})
+    if marl:
+        from vertex_env.marl import parallel_env
+
+        return parallel_env(env_id, **env_kwargs, **(marl_kwargs or {}))
+    return gym.make(env_id, **env_kwargs)
+
+
+# ---------------------------------------------------------------------------- one episode
+def run_episode(env, policy: Policy, seed: int) -> dict:
+    """One episode of ``policy`` on ``env`` from ``reset(seed=seed)``; its measures."""
+    policy.reset(seed)
+    if hasattr(env, "possible_agents"):  # a PettingZoo parallel env
+        obs, infos = env.reset(seed=seed)
+        total, info, steps = 0.0, None, 0
+        while env.agents:
+            agents = list(env.agents)
+            acts = policy.act_batch([obs[a] for a in agents])
+            obs, _, _, _, infos = env.step({a: acts[k] for k, a in enumerate(agents)})
+            info = infos[agents[0]]
+            total += info["task_reward"]
+            steps += 1
+        box = env.task.sim.tissue.box
+    else:
+        obs, info = env.reset(seed=seed)
+        total, steps = 0.0, 0
+        while True:
+            obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+            total += float(reward)
+            steps += 1
+            if terminated or truncated:
+                break
+        box = env.unwrapped.sim.tissue.box
+    d = info.get("target_distance", math.nan)
+    if d is not None and math.isinf(d):
+        d = 0.5 * math.hypot(box[0], box[1])
+    return {"seed": int(seed), "return": total, "final_S": float(info["S"]),
+            "final_S_direction": float(info.get("S_direction", math.nan)),
+            "final_distance": float(d), "failed": float(info["failure"] is not None),
+            "steps": steps}
+
+
+# ---------------------------------------------------------------------------- many episodes
+@dataclass
+class Result:
+    """The episodes of one policy and their summary (``summary[measure] = (mean, lo, hi)``)."""
+
+    policy: str
+    episodes: list
+    summary: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.summary = {m: mean_ci([e[m] for e in self.episodes]) for m in MEASURES}
+
+
+# two-sided 95% Student-t quantiles t_{0.975, df}, df = 1..30
+_T975 = (12.7062, 4.3027, 3.1824, 2.7764, 2.5706, 2.4469, 2.3646, 2.3060, 2.2622, 2.2281,
+         2.2010, 2.1788, 2.1604, 2.1448, 2.1314, 2.1199, 2.1098, 2.1009, 2.0930, 2.0860,
+         2.0796, 2.0739, 2.0687, 2.0639, 2.0595, 2.0555, 2.0518, 2.0484, 2.0452, 2.0423)
+
+
+def t_quantile_975(df: int) -> float:
+    """``t_{0.975, df}``: the table for df <= 30, the Cornish-Fisher expansion beyond (error
+    below 1e-4)."""
+    if df < 1:
+        raise ValueError(f"df must be >= 1, got {df}")
+    if df <= len(_T975):
+        return _T975[df - 1]
+    z = 1.959964
+    return (z + (z ** 3 + z) / (4 * df) + (5 * z ** 5 + 16 * z ** 3 + 3 * z) / (96 * df ** 2))
+
+
+def mean_ci(values):
+    """Mean and Student-t 95% confidence interval ``(mean, lo, hi)``; NaN if no finite value."""
+    x = np.asarray([v for v in values if v is not None and math.isfinite(v)], float)
+    if len(x) == 0:
+        return (math.nan, math.nan, math.nan)
+    m = float(x.mean())
+    if len(x) < 2:
+        return (m, math.nan, math.nan)
+    half = float(t_quantile_975(len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
+    return (m, m - half, m + half)
+
+
+def evaluate(policy, env_id, env_kwargs=None, seeds=DEFAULT_SEEDS, marl=False,
+             marl_kwargs=None, name=None, env=None) -> Result:
+    """Run ``policy`` (a ``Policy``, a baseline name, or a function ``env -> Policy``) on
+    ``env_id`` once per seed; returns a ``Result``."""
+    own = env is None
+    if own:
+        env = make_env(env_id, env_kwargs, marl, marl_kwargs)
+    try:
+        if isinstance(policy, str):
+            policy = BASELINES[policy](EnvSpec.of(env))
+        elif not isinstance(policy, Policy) and callable(policy):
+            policy = policy(env)
+        episodes = [run_episode(env, policy, s) for s in seeds]
+    finally:
+        if own:
+            env.close()
+    return Result(name or policy.name, episodes)
+
+
+def compare(policies: dict, env_id, env_kwargs=None, seeds=DEFAULT_SEEDS, marl=False,
+            marl_kwargs=None, progress=None) -> list:
+    """``evaluate`` for each ``name -> policy`` (same seeds); a list of ``Result``."""
+    out = []
+    for name, policy in policies.items():
+        if progress:
+            progress(f"evaluating {name} on {len(seeds)} seeds")
+        out.append(evaluate(policy, env_id, env_kwargs, seeds, marl, marl_kwargs, name=name))
+    return out
+
+
+def load_sb3(path, algo=None):
+    """A saved stable-baselines3 model (PPO or SAC; ``algo`` or guessed from the file)."""
+    from stable_baselines3 import PPO, SAC
+
+    classes = {"ppo": PPO, "sac": SAC}
+    if algo is not None:
+        return classes[algo.lower()].load(path, device="cpu")
+    errors = []
+    for cls in (PPO, SAC):
+        try:
+            return cls.load(path, device="cpu")
+        except Exception as exc:  # the wrong class fails while loading its parameters
+            errors.append(f"{cls.__name__}: {exc}")
+    raise ValueError(f"{path} is not a PPO or SAC model: {errors}")
+
+
+def sb3_policy(model, name="ppo", deterministic=True):
+    """A function ``env -> SB3Policy`` (for ``evaluate`` / ``compare``)."""
+    return lambda env: SB3Policy(EnvSpec.of(env), model, deterministic, name)
+
+
+# ---------------------------------------------------------------------------- reports
+def _fmt(ci, digits):
+    m, lo, hi = ci
+    if not math.isfinite(m):
+        return "-"
+    if not math.isfinite(lo):
+        return f"{m:.{digits}f}"
+    return f"{m:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def _columns(results):
+    cols = ["return", "final_S"]
+    if any(math.isfinite(r.summary["final_S_direction"][0]) for r in results):
+        cols.append("final_S_direction")
+    if any(math.isfinite(r.summary["final_distance"][0]) for r in results):
+        cols.append("final_distance")
+    return cols + ["failed"]
+
+
+def markdown_table(results) -> str:
+    """One row per policy: mean [95% CI] of each measure, the number of episodes."""
+    cols = _columns(results)
+    head = "| policy | episodes | " + " | ".join(f"{c} (mean [95% CI])" for c in cols) + " |"
+    lines = [head, "|" + "---|" * (len(cols) + 2)]
+    for r in results:
+        cells = [_fmt(r.summary[c], 2 if c == "return" else 3) for c in cols]
+        lines.append(f"| {r.policy} | {len(r.episodes)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(results, path):
+    """``policy, measure, mean, ci_low, ci_high, n`` rows; and the episodes next to it."""
+    path = Path(path)
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["policy", "measure", "mean", "ci_low", "ci_high", "n"])
+        for r in results:
+            for m in MEASURES:
+                w.writerow([r.policy, m, *r.summary[m], len(r.episodes)])
+    episodes = path.with_name(path.stem + "_episodes.csv")
+    with open(episodes, "w", newline="") as f:
+        keys = ["policy", "seed", *MEASURES, "steps"]
+        w = csv.DictWriter(f, keys)
+        w.writeheader()
+        for r in results:
+            for e in r.episodes:
+                w.writerow({"policy": r.policy, **{k: e[k] for k in keys[1:]}})
+    return path
+
+
+def plot(results, path, title=None):
+    """Bars with 95% intervals, one panel per measure (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    cols = [c for c in _columns(results) if c != "failed"]
+    fig, axes = plt.subplots(1, len(cols), figsize=(3.2 * len(cols), 3.0), squeeze=False)
+    names = [r.policy for r in results]
+    for ax, c in zip(axes[0], cols):
+        m = np.array([r.summary[c][0] for r in results])
+        lo = np.array([r.summary[c][1] for r in results])
+        hi = np.array([r.summary[c][2] for r in results])
+        err = np.nan_to_num(np.stack([m - lo, hi - m]), nan=0.0)
+        ax.bar(range(len(results)), m, yerr=err, capsize=4, color="#8fb3d9", edgecolor="k")
+        ax.set_xticks(range(len(results)), names, rotation=30, ha="right")
+        ax.set_title(c.replace("_", " "))
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return Path(path)
+
+
+def write_report(results, out_dir, title=None, meta=None) -> dict:
+    """``evaluation.md``, ``evaluation.csv`` (+ episodes), ``evaluation.png``, ``evaluation.json``
+    in ``out_dir``; returns their paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    md = out / "evaluation.md"
+    md.write_text((f"{title}\n\n" if title else "") + markdown_table(results))
+    paths = {"markdown": md, "csv": write_csv(results, out / "evaluation.csv"),
+             "plot": plot(results, out / "evaluation.png", title)}
+    record = {"meta": meta or {}, "results": [{"policy": r.policy, "summary": r.summary,
+                                               "episodes": r.episodes} for r in results]}
+    paths["json"] = out / "evaluation.json"
+    paths["json"].write_text(json.dumps(record, indent=1, default=float))
+    return paths
+
+
+# ---------------------------------------------------------------------------- command line
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m agents.evaluation", description=__doc__.split("\n")[0])
+    p.add_argument("--env", default="vertex_env/Nematic-v0")
+    p.add_argument("--nx", type=int)
+    p.add_argument("--ny", type=int)
+    p.add_argument("--episode-steps", type=int)
+    p.add_argument("--env-kwargs", default="{}", help="JSON dict of further env options")
+    p.add_argument("--marl", action="store_true", help="run on the PettingZoo parallel env")
+    p.add_argument("--episodes", type=int, default=10, help="number of seeds (from --first-seed)")
+    p.add_argument("--first-seed", type=int, default=DEFAULT_SEEDS[0])
+    p.add_argument("--baselines", nargs="*", default=list(BASELINES))
+    p.add_argument("--model", action="append", default=[], metavar="PATH",
+                   help="a saved SB3 model (zip; repeatable); its run_config.json beside it, if "
+                        "any, gives the env options it was trained with")
+    p.add_argument("--out", default=None, help="folder for the table, CSV and plot")
+    a = p.parse_args(argv)
+    env_kwargs = json.loads(a.env_kwargs)
+    for key, v in (("nx", a.nx), ("ny", a.ny), ("episode_steps", a.episode_steps)):
+        if v is not None:
+            env_kwargs[key] = v
+    policies = {name: name for name in a.baselines}
+    marl_kwargs = {}
+    for path in a.model:
+        cfg = Path(path).with_name("run_config.json")
+        if cfg.exists():
+            run = json.loads(cfg.read_text())
+            env_kwargs = {**run["env_kwargs"], **env_kwargs}
+            a.marl = a.marl or run.get("marl", False)
+            marl_kwargs = run.get("marl_kwargs", {})
+        policies[Path(path).stem] = sb3_policy(load_sb3(path), Path(path).stem)
+    if a.marl:
+        marl_kwargs = {"flat": True, **marl_kwargs}
+    seeds = range(a.first_seed, a.first_seed + a.episodes)
+    results = compare(policies, a.env, env_kwargs, seeds, a.marl, marl_kwargs, progress=print)
+    print(markdown_table(results))
+    if a.out:
+        paths = write_report(results, a.out, f"{a.env} {env_kwargs}")
+        print("wrote", ", ".join(str(v) for v in paths.values()))
+    return results
+
+
+if __name__ == "__main__":
+    main()
