@@ -4,4 +4,4 @@ ZeroDivisionError branch on every division, which costs a third of the step), no
 from numba import njit
 
 kernel = njit(cache=True, error_model="numpy")
-inline_kernel = kernel  # LLVM inlines these small functions anyway; numba-level inlining only costs compile time
+inline_kernel = njit(cache=True, error_model="numpy", inline="always")  # for per-element helpers

@@ -9,14 +9,14 @@ eigenvector, or ``(0, 0)`` for a cell whose two eigenvalues are equal
 from collections import namedtuple
 
 import numpy as np
-from vertex_env._jit import kernel
+from vertex_env._jit import inline_kernel, kernel
 
 from .mesh.halfedge import COUNTER_EVENTS, EVENT_RESOLVE
 from .parameters import BAD_CELL, BAD_EDGE, OK, TOO_MANY_SIDES
 
 GEOMETRY_FIELDS = (
     "edge", "length", "area", "perimeter", "centre", "sides", "cell_edges", "gyration",
-    "director", "elongation", "diag",
+    "director", "elongation", "diag", "all_cells", "changed_cells",
 )
 Geometry = namedtuple("Geometry", GEOMETRY_FIELDS)
 Geometry.__doc__ = """Per-junction ``edge`` (nj, 2) (vector of half-edge 2j) and ``length``;
@@ -24,7 +24,8 @@ per-cell ``area``, ``perimeter``, ``centre`` (mean of the vertices, not wrapped)
 (nc, 2) and ``elongation`` kappa; the cell table ``cell_edges[c, :sides[c]]`` (the half-edges
 of cell c in CCW order from ``cell_he[c]``, kept up to date by the step loop after each T1, so
 the cell pass reads independent rows instead of chasing ``he_next``); ``diag`` = [status,
-offending index]."""
+offending index]; ``all_cells`` = 0..nc-1 and ``changed_cells`` (scratch) are the index lists
+the cell pass runs over."""
 
 ISOTROPY_TOLERANCE = 1e-12
 MAX_SIDES = 32  # capacity of a cell-table row; a cell with more sides stops the run (TOO_MANY_SIDES)
@@ -36,6 +37,7 @@ def allocate_geometry(nj: int, nc: int) -> Geometry:
         centre=np.zeros((nc, 2)), sides=np.zeros(nc, np.int64),
         cell_edges=np.full((nc, MAX_SIDES), -1, np.int32), gyration=np.zeros((nc, 3)), director=np.zeros((nc, 2)),
         elongation=np.zeros(nc), diag=np.zeros(2, np.int64),
+        all_cells=np.arange(nc, dtype=np.int64), changed_cells=np.zeros(nc, np.int64),
     )
 
 
@@ -66,118 +68,139 @@ def build_cell_table(tissue, geom):
     return OK
 
 
-@kernel
-def one_junction(tissue, pos, geom, j):
-    """Edge vector and length of junction j; returns the length."""
+@inline_kernel
+def one_junction(he_origin, he_shift, box, pos, edge, length, j):
+    """Edge vector and length of junction j; returns the length.
+
+    The per-element helpers take plain arrays, never the named tuples: pulling an array out of
+    a tuple inside a loop makes numba count references on every iteration (tenfold slower)."""
     h = 2 * j
-    a = tissue.he_origin[h]
-    b = tissue.he_origin[h + 1]
-    ex = pos[b, 0] + tissue.he_shift[h, 0] * tissue.box[0] - pos[a, 0]
-    ey = pos[b, 1] + tissue.he_shift[h, 1] * tissue.box[1] - pos[a, 1]
-    length = np.sqrt(ex * ex + ey * ey)
-    geom.edge[j, 0] = ex
-    geom.edge[j, 1] = ey
-    geom.length[j] = length
-    return length
+    a = he_origin[h]
+    b = he_origin[h + 1]
+    ex = pos[b, 0] + he_shift[h, 0] * box[0] - pos[a, 0]
+    ey = pos[b, 1] + he_shift[h, 1] * box[1] - pos[a, 1]
+    value = np.sqrt(ex * ex + ey * ey)
+    edge[j, 0] = ex
+    edge[j, 1] = ey
+    length[j] = value
+    return value
 
 
 @kernel
 def junction_geometry(tissue, pos, geom, max_edge):
     """Edge vectors and lengths; returns BAD_EDGE at the first non-finite or over-long edge."""
     status = OK
-    for j in range(tissue.junction_alive.shape[0]):
-        if tissue.junction_alive[j] == 0:
+    alive = tissue.junction_alive
+    he_origin = tissue.he_origin
+    he_shift = tissue.he_shift
+    box = tissue.box
+    edge = geom.edge
+    length = geom.length
+    for j in range(alive.shape[0]):
+        if alive[j] == 0:
             continue
-        length = one_junction(tissue, pos, geom, j)
-        if not length < max_edge and status == OK:
+        value = one_junction(he_origin, he_shift, box, pos, edge, length, j)
+        if not value < max_edge and status == OK:
             status = BAD_EDGE
             geom.diag[1] = j
     return status
 
 
 @kernel
-def one_cell(tissue, pos, geom, c, with_shape):
-    """Area and perimeter of cell c (and centre, gyration, director with ``with_shape``),
-    walking its row of the cell table so positions are unwrapped around the cell; returns
-    whether its area is a positive finite number."""
-    n = geom.sides[c]
-    ux = 0.0
-    uy = 0.0
-    area2 = 0.0
-    perimeter = 0.0
-    sx = 0.0
-    sy = 0.0
-    sxx = 0.0
-    sxy = 0.0
-    syy = 0.0
-    for k in range(n):
-        h = np.int64(geom.cell_edges[c, k])
-        j = h >> 1
-        sign = 1.0 - 2.0 * (h & 1)
-        ex = sign * geom.edge[j, 0]
-        ey = sign * geom.edge[j, 1]
-        if with_shape:
-            sx += ux
-            sy += uy
-            sxx += ux * ux
-            sxy += ux * uy
-            syy += uy * uy
-        area2 += ux * ey - uy * ex
-        perimeter += geom.length[j]
-        ux += ex
-        uy += ey
-    geom.area[c] = 0.5 * area2
-    geom.perimeter[c] = perimeter
-    if with_shape:
-        inv_n = 1.0 / n
-        mx = sx * inv_n
-        my = sy * inv_n
-        v0 = tissue.he_origin[np.int64(geom.cell_edges[c, 0])]
-        geom.centre[c, 0] = pos[v0, 0] + mx
-        geom.centre[c, 1] = pos[v0, 1] + my
-        geom.gyration[c, 0] = sxx * inv_n - mx * mx
-        geom.gyration[c, 1] = sxy * inv_n - mx * my
-        geom.gyration[c, 2] = syy * inv_n - my * my
-    return geom.area[c] > 0.0
+def cells_geometry(tissue, pos, geom, with_shape, cells, count):
+    """Area and perimeter of ``cells[:count]`` (and centre and gyration tensor with
+    ``with_shape``), walking each cell's row of the cell table so positions are unwrapped
+    around the cell. Returns BAD_CELL at the first cell whose area is not positive and finite.
 
-
-@kernel
-def cell_geometry(tissue, pos, geom, with_shape):
-    """Areas and perimeters; with ``with_shape`` also centres, gyration tensors, directors and
-    elongation (the step loop of a passive scene needs none of these).
-    Returns BAD_CELL at the first cell whose area is not a positive finite number.
+    One loop body for the full pass and for the local update after T1 events; arrays are taken
+    out of the named tuples once, outside the loop (inside, numba would count references on
+    every iteration, which costs five times the arithmetic).
     """
     status = OK
-    for c in range(tissue.cell_he.shape[0]):
-        if not one_cell(tissue, pos, geom, c, with_shape) and status == OK:
+    he_origin = tissue.he_origin
+    cell_edges = geom.cell_edges
+    sides = geom.sides
+    edge = geom.edge
+    length = geom.length
+    area = geom.area
+    perimeter = geom.perimeter
+    centre = geom.centre
+    gyration = geom.gyration
+    for i in range(count):
+        c = cells[i]
+        n = sides[c]
+        ux = 0.0
+        uy = 0.0
+        area2 = 0.0
+        perim = 0.0
+        sx = 0.0
+        sy = 0.0
+        sxx = 0.0
+        sxy = 0.0
+        syy = 0.0
+        for k in range(n):
+            h = np.int64(cell_edges[c, k])
+            j = h >> 1
+            sign = 1.0 - 2.0 * (h & 1)
+            ex = sign * edge[j, 0]
+            ey = sign * edge[j, 1]
+            if with_shape:
+                sx += ux
+                sy += uy
+                sxx += ux * ux
+                sxy += ux * uy
+                syy += uy * uy
+            area2 += ux * ey - uy * ex
+            perim += length[j]
+            ux += ex
+            uy += ey
+        area[c] = 0.5 * area2
+        perimeter[c] = perim
+        if with_shape:
+            inv_n = 1.0 / n
+            mx = sx * inv_n
+            my = sy * inv_n
+            v0 = he_origin[np.int64(cell_edges[c, 0])]
+            centre[c, 0] = pos[v0, 0] + mx
+            centre[c, 1] = pos[v0, 1] + my
+            gyration[c, 0] = sxx * inv_n - mx * mx
+            gyration[c, 1] = sxy * inv_n - mx * my
+            gyration[c, 2] = syy * inv_n - my * my
+        if not area2 > 0.0 and status == OK:
             status = BAD_CELL
             geom.diag[1] = c
     if with_shape:
-        directors(geom)
+        directors(geom, cells, count)
     return status
 
 
 @kernel
-def one_director(geom, c):
-    """Director (cos 2psi, sin 2psi) and elongation of cell c from its gyration tensor,
-    branch-free so the square roots and divisions of successive cells overlap."""
-    gxx = geom.gyration[c, 0]
-    gxy = geom.gyration[c, 1]
-    gyy = geom.gyration[c, 2]
-    dxx = gxx - gyy
-    spread = np.sqrt(dxx * dxx + 4.0 * gxy * gxy)  # g1 - g2
-    trace = gxx + gyy  # g1 + g2
-    has = spread > ISOTROPY_TOLERANCE * trace and spread > 0.0
-    inv_spread = 1.0 / spread if has else 0.0
-    geom.director[c, 0] = dxx * inv_spread
-    geom.director[c, 1] = 2.0 * gxy * inv_spread
-    geom.elongation[c] = spread / trace if has else 0.0
+def cell_geometry(tissue, pos, geom, with_shape):
+    """Areas and perimeters of every cell; with ``with_shape`` also centres, gyration tensors,
+    directors and elongation (the step loop of a passive scene needs none of these)."""
+    return cells_geometry(tissue, pos, geom, with_shape, geom.all_cells, geom.all_cells.shape[0])
 
 
 @kernel
-def directors(geom):
-    for c in range(geom.gyration.shape[0]):
-        one_director(geom, c)
+def directors(geom, cells, count):
+    """Director (cos 2psi, sin 2psi) and elongation of ``cells[:count]`` from their gyration
+    tensors, branch-free so the square roots and divisions of successive cells overlap."""
+    gyration = geom.gyration
+    director = geom.director
+    elongation = geom.elongation
+    for i in range(count):
+        c = cells[i]
+        gxx = gyration[c, 0]
+        gxy = gyration[c, 1]
+        gyy = gyration[c, 2]
+        dxx = gxx - gyy
+        spread = np.sqrt(dxx * dxx + 4.0 * gxy * gxy)  # g1 - g2
+        trace = gxx + gyy  # g1 + g2
+        has = spread > ISOTROPY_TOLERANCE * trace and spread > 0.0
+        inv_spread = 1.0 / spread if has else 0.0
+        director[c, 0] = dxx * inv_spread
+        director[c, 1] = 2.0 * gxy * inv_spread
+        elongation[c] = spread / trace if has else 0.0
 
 
 @kernel
@@ -188,7 +211,8 @@ def refresh_around_vertex(tissue, pos, geom, v, max_edge):
     ok = True
     while True:
         j = h >> 1
-        if not one_junction(tissue, pos, geom, j) < max_edge:
+        if not one_junction(tissue.he_origin, tissue.he_shift, tissue.box, pos, geom.edge,
+                            geom.length, j) < max_edge:
             geom.diag[1] = j
             ok = False
         h = tissue.he_prev[h] ^ 1
@@ -211,14 +235,18 @@ def refresh_after_events(tissue, pos, geom, first_event, max_edge, with_shape):
             w = tissue.he_origin[2 * np.int64(tissue.events[k, 7]) + 1]
             if not refresh_around_vertex(tissue, pos, geom, w, max_edge):
                 return BAD_EDGE
+    count = 0
+    changed = geom.changed_cells
     for k in range(first_event, last):
         for col in range(3, 7):
-            c = np.int64(tissue.events[k, col])
-            if not one_cell(tissue, pos, geom, c, with_shape):
-                geom.diag[1] = c
-                return BAD_CELL
-            if with_shape:
-                one_director(geom, c)
+            if count < changed.shape[0]:
+                changed[count] = np.int64(tissue.events[k, col])
+                count += 1
+    if count == changed.shape[0]:  # very many events: the full pass is as cheap
+        return cell_geometry(tissue, pos, geom, with_shape)
+    status = cells_geometry(tissue, pos, geom, with_shape, changed, count)
+    if status != OK:
+        return status
     return OK
 
 
