@@ -1,6 +1,7 @@
 """The reproduction pipeline on a tiny ensemble: Dask local cluster, HDF5 records, resume,
 checkpoints, figures and the claims table. 8x8 tissues, t = 5: seconds once compiled."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -136,32 +137,33 @@ def test_pooled_correlation_matches_the_observables(full_file):
         assert np.array_equal(p["junction_moments"][:, 0], p["junction_counts"])
 
 
-def test_figures_and_claims_from_stored_data(full_file, client, tmp_path):
+def _png(path):
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 2000, path
+
+
+def test_phase_diagram_and_claims_from_stored_data(full_file, client, tmp_path):
     phase = spec.phase_set(spec.PRESETS["tiny"])
     phase_path = tmp_path / "phase.h5"
     run_ensemble(phase, phase_path, client, resume=False, progress=False)
     grid = analysis.phase_grid(phase_path)
-    assert grid["non_hex"].shape == (2, 2)
-    made = figures.make_all({"dynamics": full_file, "phase": phase_path}, tmp_path / "fig",
-                            labels=["A", "B"])
-    assert sorted(made) == ["fig1b", "fig1c", "fig2", "fig3", "fig4", "fig5b", "phase"]
-    for path in made.values():
-        data = path.read_bytes()
-        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 2000
+    assert grid["non_hex"].shape == (2, 2) and grid["zeta"][0] == 0.0
+    _png(figures.phase(phase_path, tmp_path / "phase.png"))
     from vertex_env.reproduce.claims import write_claims
 
     text = write_claims({"dynamics": full_file, "phase": phase_path},
                         tmp_path / "claims.md").read_text()
-    assert "| claim (paper) |" in text and "3.81" in text
+    assert "| claim (paper) |" in text and "3.81" in text and "\u03b6_c" in text
 
 
 def test_cli_reproduce_tiny_on_a_given_scheduler(tmp_path, client):
     out = tmp_path / "cli"
     address = client.scheduler.address
     code = cli.main(["reproduce", "--tiny", "--out", str(out), "--scheduler", address,
-                     "--only", "dynamics", "--no-progress", "--sets", "A=3.2:-0.18,B=3.6:-0.3"])
+                     "--only", "dynamics", "--no-progress", "--no-figures",
+                     "--sets", "A=3.2:-0.18,B=3.6:-0.3"])
     assert code == 0
-    assert (out / "dynamics.h5").exists() and (out / "figures" / "fig2.png").exists()
+    assert (out / "dynamics.h5").exists()
     report = json.loads((out / "report.json").read_text())
     assert len(report["parts"]["dynamics"]["ran"]) == 4
     code = cli.main(["reproduce", "--tiny", "--out", str(out), "--scheduler", address, "--resume",
@@ -170,4 +172,14 @@ def test_cli_reproduce_tiny_on_a_given_scheduler(tmp_path, client):
     assert code == 0
     report = json.loads((out / "report.json").read_text())
     assert report["parts"]["dynamics"]["ran"] == []
+    code = cli.main(["reproduce", "--tiny", "--out", str(out), "--figures-only", "--only", "fig"])
+    assert code == 2  # --only names parts, not figures
+    # the figures come from the stored file alone: nothing is run again
+    assert cli.main(["reproduce", "--tiny", "--out", str(out), "--figures-only"]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["parts"] == {}
+    assert sorted(report["figures"]) == ["fig1b", "fig1c", "fig2", "fig3", "fig4", "fig5b"]
+    for path in report["figures"].values():
+        _png(Path(path))
+    assert (out / "claims.md").exists()
     assert cli.main(["reproduce", "--tiny", "--only", "nonsense", "--out", str(out)]) == 2

@@ -111,7 +111,9 @@ def run(args) -> int:
 
         present = {k: str(v) for k, v in files.items() if v.exists()}
         t0 = time.perf_counter()
-        made = make_all(present, out / "figures", labels=[s[0] for s in sets])
+        # the labels stored in the file, unless --sets names some
+        made = make_all(present, out / "figures",
+                        labels=[s[0] for s in sets] if args.sets else None)
         claims = write_claims(present, out / "claims.md") if present.get("dynamics") else None
         report["figures"] = {k: str(v) for k, v in made.items()}
         report["claims"] = None if claims is None else str(claims)

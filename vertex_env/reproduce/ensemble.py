@@ -110,11 +110,11 @@ def run_ensemble(run_set: RunSet, path, client, *, resume: bool = True, progress
     if progress:
         from tqdm.auto import tqdm
 
-        total = sum(s.cost for s in todo) / 1e6
-        bar = tqdm(total=round(total, 3), unit="M cell-steps", file=sys.stderr,
+        total = sum(s.cost for s in todo)  # cell-steps, an integer: n never passes total
+        bar = tqdm(total=total, unit="cell-steps", unit_scale=True, file=sys.stderr,
                    desc=f"{run_set.name} ({len(todo)} runs, {len(done)} already done)",
-                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3g}/{total:.3g} "
-                              "M cell-steps [{elapsed}<{remaining}{postfix}]")
+                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} "
+                              "cell-steps [{elapsed}<{remaining}{postfix}]")
     try:
         for n, fut in enumerate(as_completed(list(futures)), 1):
             spec = futures[fut]
@@ -131,7 +131,7 @@ def run_ensemble(run_set: RunSet, path, client, *, resume: bool = True, progress
                 if result["status"] == "failed":
                     summary["failed"].append(spec.name)
             if bar is not None:
-                bar.update(spec.cost / 1e6)
+                bar.update(int(spec.cost))
                 bar.set_postfix_str(f"{n}/{len(todo)} runs", refresh=True)
     finally:
         if bar is not None:

@@ -101,6 +101,10 @@ def fig1c(path, out, label=None):
 def fig2(path, out, labels=None):
     """S, MSD, <q>, number of +1 defects against time, averaged over each set's runs."""
     groups = by_label(read_runs(path))
+    missing = [lab for lab in (labels or ()) if lab not in groups]
+    if missing:
+        raise ValueError(f"{path}: no runs of the parameter sets {missing}; it holds "
+                         f"{list(groups)}")
     labels = labels or list(groups)
     fig = _figure(9.0, 6.4)
     axes = fig.subplots(2, 2).ravel()

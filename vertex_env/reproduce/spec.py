@@ -99,9 +99,9 @@ class RunSpec:
         return steps_of(self.t_end, self.dt)
 
     @property
-    def cost(self) -> float:
+    def cost(self) -> int:
         """Cell-steps: what the run costs, up to a constant."""
-        return float(self.scene["nx"] * self.scene["ny"]) * self.n_steps
+        return int(self.scene["nx"] * self.scene["ny"]) * self.n_steps
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
