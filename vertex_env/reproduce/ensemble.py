@@ -86,7 +86,8 @@ def run_ensemble(run_set: RunSet, path, client, *, resume: bool = True, progress
     from distributed import as_completed
 
     path = Path(path)
-    ckpt_dir = Path(checkpoint_dir) if checkpoint_dir else checkpoint_dir_for(path)
+    # absolute: the workers' working folder need not be ours
+    ckpt_dir = (Path(checkpoint_dir) if checkpoint_dir else checkpoint_dir_for(path)).resolve()
     specs = [s for s in run_set.runs if names is None or s.name in names]
     if not resume:
         if path.exists():
