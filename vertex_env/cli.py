@@ -3,6 +3,7 @@
 ``vertex-env run``    one rollout of a scene built from flags; writes a checkpoint, a picture of the
                       tissue with directors, the energy against time (PNG and CSV) and a summary.
 ``vertex-env bench``  steps per second against tissue size for a passive and the full paper scene.
+``vertex-env accuracy`` accuracy against cost of the time schemes and steps (``vertex_env.accuracy``).
 ``vertex-env reproduce``  the paper's ensembles, HDF5 records and figures (``vertex_env.reproduce``).
 
 Both are plain functions of an argument list (``main(["run", "--quick"])``), so tests call them
@@ -310,6 +311,12 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--markdown", action="store_true", help="print a markdown table")
     bench.add_argument("--csv", metavar="PATH", help="also write the rows as CSV to PATH")
     bench.set_defaults(func=cmd_bench)
+
+    from .accuracy.command import DESCRIPTION, HELP, add_arguments, cmd_accuracy
+
+    accuracy = sub.add_parser("accuracy", help=HELP, description=DESCRIPTION)
+    add_arguments(accuracy)
+    accuracy.set_defaults(func=cmd_accuracy)
 
     try:  # run and bench must not depend on the reproduce package importing
         from .reproduce.cli import add_arguments as reproduce_arguments
