@@ -15,8 +15,8 @@ SMALL = dict(nx=8, ny=8, episode_steps=3)
 def test_mean_ci_is_the_student_t_interval():
     x = [1.0, 2.0, 4.0, 7.0]
     m, lo, hi = ev.mean_ci(x)
-    half = 3.182446 * np.std(x, ddof=1) / 2.0  # t_{0.975, 3}
-    assert m == 3.5 and np.isclose(hi - m, half, rtol=1e-5) and np.isclose(m - lo, half, rtol=1e-5)
+    half = 3.182446 * np.std(x, ddof=1) / 2.0  # t_{0.975, 3}; the table holds 4 decimals
+    assert m == 3.5 and np.isclose(hi - m, half, rtol=2e-5) and np.isclose(m - lo, half, rtol=2e-5)
     assert abs(ev.t_quantile_975(9) - 2.262157) < 1e-4
     assert abs(ev.t_quantile_975(40) - 2.021075) < 1e-4  # beyond the table
     assert abs(ev.t_quantile_975(31) - 2.039513) < 1e-4
