@@ -81,7 +81,7 @@ def cell_polygons(sim):
     return verts, sides, centre - offset
 
 
-def _copies(lo, hi, box, window):
+def periodic_copies(lo, hi, box, window):
     """The (object, shift) pairs of every periodic copy of objects with bounding boxes
     ``[lo, hi]`` (n, 2) that overlaps ``window = (x0, x1, y0, y1)``, originals included."""
     x0, x1, y0, y1 = window
@@ -199,7 +199,7 @@ def plot_tissue(sim, ax=None, color_by=None, show_directors=True, show_tensions=
     # cells and their periodic copies
     lo = verts.min(axis=1)
     hi = verts.max(axis=1)
-    all_idx, all_shift = _copies(lo, hi, box, window)
+    all_idx, all_shift = periodic_copies(lo, hi, box, window)
     polys = [verts[c, :sides[c]] + s for c, s in zip(all_idx, all_shift)]
 
     values, label = _cell_values(sim, color_by)
@@ -239,7 +239,7 @@ def plot_tissue(sim, ax=None, color_by=None, show_directors=True, show_tensions=
         end = start + edge
         seg_lo = np.minimum(start, end)
         seg_hi = np.maximum(start, end)
-        j_all, s_all = _copies(seg_lo, seg_hi, box, window)
+        j_all, s_all = periodic_copies(seg_lo, seg_hi, box, window)
         segs = np.stack([start[j_all] + s_all, end[j_all] + s_all], axis=1)
         gamma = np.asarray(tissue.tension, float)[alive][j_all]
         vmax = float(np.max(np.abs(gamma))) if len(gamma) else 1.0
@@ -268,7 +268,7 @@ def plot_tissue(sim, ax=None, color_by=None, show_directors=True, show_tensions=
             segs = np.stack([c - half[keep], c + half[keep]], axis=1)
             dlo = np.minimum(segs[:, 0], segs[:, 1])
             dhi = np.maximum(segs[:, 0], segs[:, 1])
-            didx, dshift = _copies(dlo, dhi, box, window)
+            didx, dshift = periodic_copies(dlo, dhi, box, window)
             segs = segs[didx] + dshift[:, None, :]
             colour = director_color or ("black" if show_tensions else "red")
             ax.add_collection(LineCollection(segs, colors=colour,
@@ -279,7 +279,7 @@ def plot_tissue(sim, ax=None, color_by=None, show_directors=True, show_tensions=
     pos_d, charge = _defect_table(defects)
     if len(pos_d):
         pos_d = pos_d - np.floor(pos_d / box) * box
-        didx, dshift = _copies(pos_d, pos_d, box, window)
+        didx, dshift = periodic_copies(pos_d, pos_d, box, window)
         pos_d, charge = pos_d[didx] + dshift, charge[didx]
         base = float(np.clip(1500.0 / np.sqrt(max(visible, 1.0)), 30.0, 250.0))
         size = base * np.clip(np.abs(charge), 0.5, 2.0) * 2.0  # +-1/2: base, +-1: twice

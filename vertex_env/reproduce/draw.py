@@ -9,6 +9,7 @@ Junctions are drawn from their stored exact edge vectors.
 from __future__ import annotations
 
 import numpy as np
+from ..plotting import periodic_copies
 
 
 def cell_polygons(snap):
@@ -29,24 +30,6 @@ def cell_polygons(snap):
     mean = np.array([verts[c, :sides[c]].mean(axis=0) for c in range(nc)])
     shift = np.floor(mean / box) * box
     return verts - shift[:, None, :], sides, mean - shift
-
-
-def _copies(lo, hi, box, window):
-    """(index, shift) of every periodic copy of boxes [lo, hi] that overlaps ``window``."""
-    x0, x1, y0, y1 = window
-    idx, shifts = [], []
-    for i in range(int(np.floor(x0 / box[0])) - 1, int(np.floor(x1 / box[0])) + 2):
-        for j in range(int(np.floor(y0 / box[1])) - 1, int(np.floor(y1 / box[1])) + 2):
-            d = np.array([i * box[0], j * box[1]])
-            hit = ((hi[:, 0] + d[0] > x0) & (lo[:, 0] + d[0] < x1)
-                   & (hi[:, 1] + d[1] > y0) & (lo[:, 1] + d[1] < y1))
-            which = np.flatnonzero(hit)
-            if len(which):
-                idx.append(which)
-                shifts.append(np.repeat(d[None, :], len(which), axis=0))
-    if not idx:
-        return np.zeros(0, np.int64), np.zeros((0, 2))
-    return np.concatenate(idx), np.concatenate(shifts)
 
 
 def draw_snapshot(ax, snap, *, color_by=None, show_tensions=False, show_directors=True,
@@ -70,7 +53,7 @@ def draw_snapshot(ax, snap, *, color_by=None, show_tensions=False, show_director
     visible = nc * (window[1] - window[0]) * (window[3] - window[2]) / (box[0] * box[1])
     if lw is None:
         lw = float(np.clip(10.0 / np.sqrt(max(visible, 1.0)), 0.2, 1.2))
-    ci, cs = _copies(verts.min(axis=1), verts.max(axis=1), box, window)
+    ci, cs = periodic_copies(verts.min(axis=1), verts.max(axis=1), box, window)
     polys = [verts[c, :sides[c]] + s for c, s in zip(ci, cs)]
     coll = PolyCollection(polys, edgecolors="none" if show_tensions else "0.2", linewidths=lw,
                           zorder=1)
@@ -104,7 +87,7 @@ def draw_snapshot(ax, snap, *, color_by=None, show_tensions=False, show_director
         mid = start + 0.5 * edge
         start = start - np.floor(mid / box) * box
         end = start + edge
-        ji, js = _copies(np.minimum(start, end), np.maximum(start, end), box, window)
+        ji, js = periodic_copies(np.minimum(start, end), np.maximum(start, end), box, window)
         segs = np.stack([start[ji] + js, end[ji] + js], axis=1)
         gamma = np.asarray(snap["tension"], float)[alive][ji]
         g = float(np.max(np.abs(gamma))) if len(gamma) else 1.0
@@ -124,7 +107,7 @@ def draw_snapshot(ax, snap, *, color_by=None, show_tensions=False, show_director
                                                  np.sin(np.nan_to_num(psi))], axis=1)
         keep = np.flatnonzero(has)
         segs = np.stack([centres[keep] - half[keep], centres[keep] + half[keep]], axis=1)
-        di, ds = _copies(segs.min(axis=1), segs.max(axis=1), box, window)
+        di, ds = periodic_copies(segs.min(axis=1), segs.max(axis=1), box, window)
         colour = director_color or ("black" if show_tensions or color_by is not None else "red")
         ax.add_collection(LineCollection(segs[di] + ds[:, None, :], colors=colour,
                                          linewidths=1.5 * lw + 0.4, capstyle="round", zorder=3))
@@ -136,7 +119,7 @@ def draw_snapshot(ax, snap, *, color_by=None, show_tensions=False, show_director
         if defects == "plus1":
             xy, q = xy[q == 1.0], q[q == 1.0]
         if len(q):
-            di, ds = _copies(xy, xy, box, window)
+            di, ds = periodic_copies(xy, xy, box, window)
             p, qq = xy[di] + ds, q[di]
             size = float(np.clip(2500.0 / max(visible, 1.0) ** 0.5, 25.0, 400.0))
             pos, neg = qq > 0, qq < 0
