@@ -3,7 +3,7 @@
 * ``baselines``: ``ConstantZeta`` (the paper's unmodulated tissue), ``RandomZeta``,
   ``FeedbackController`` (a hand-written rule on the observation), ``SB3Policy`` (a trained
   model); one interface, ``act(observation) -> action``; ``make_policy(name, env)``.
-* ``evaluate``: run policies on a task over N seeds; mean and 95% interval of the return, final
+* ``evaluation``: run policies on a task over N seeds; mean and 95% interval of the return, final
   S and defect distance; Markdown / CSV table and plot (``python -m agents.evaluation``).
 """
 from .baselines import (BASELINES, ConstantZeta, EnvSpec, FeedbackController, Policy, RandomZeta,

@@ -2,10 +2,13 @@
 the episode return, the final order S and the final defect distance to the target; a table
 (Markdown, CSV) and a plot.
 
-    from agents import evaluate, make_policy
-    results = evaluate.compare({"constant": ..., "ppo": ...}, "vertex_env/Nematic-v0",
-                               env_kwargs=dict(nx=12, ny=12), seeds=range(1000, 1010))
-    print(evaluate.markdown_table(results))
+    from agents import compare, markdown_table
+    from agents.evaluation import load_sb3, sb3_policy
+    results = compare({"constant": "constant", "feedback": "feedback",
+                       "ppo": sb3_policy(load_sb3("runs/ppo/model.zip"))},
+                      "vertex_env/Nematic-v0", env_kwargs=dict(nx=12, ny=12, flat=True),
+                      seeds=range(1000, 1010))
+    print(markdown_table(results))
 
     python -m agents.evaluation --env vertex_env/Nematic-v0 --nx 12 --ny 12 --episodes 10 \
         --model runs/ppo/model.zip --out runs/ppo/eval

@@ -13,7 +13,7 @@ A run folder ``DIR`` holds:
 ``episodes.csv``            every training episode: timesteps so far, return, length (appended
                             across resumes; the learning curve's data)
 ``learning_curve.png``      training returns against timesteps, with the baselines' evaluation
-``evaluation.*``            the final evaluation (``agents.evaluate.write_report``)
+``evaluation.*``            the final evaluation (``agents.evaluation.write_report``)
 ==========================  =====================================================================
 """
 from __future__ import annotations
@@ -116,10 +116,11 @@ def read_episodes(path):
     return t, ret
 
 
-def plot_learning_curve(episodes_csv, path, baselines=None, title=None, window=20,
+def plot_learning_curve(episodes_csv, path, baselines=None, title=None, window=None,
                         agents_per_step=1):
-    """Training episode returns against timesteps (points and a running mean), with a band per
-    baseline (its evaluation mean and 95% interval). ``agents_per_step``: timesteps per env step
+    """Training episode returns against timesteps (points and a running mean over ``window``
+    episodes, default 1/40 of them and at least 20), with a band per baseline (its evaluation
+    mean and 95% interval). ``agents_per_step``: timesteps per env step
     (the number of agents in the multi-agent route), to label the env-step axis."""
     import matplotlib
 
@@ -132,8 +133,10 @@ def plot_learning_curve(episodes_csv, path, baselines=None, title=None, window=2
     if len(t):
         order = np.argsort(t, kind="stable")
         x, ret = x[order], ret[order]
-        ax.plot(x, ret, ".", ms=2, color="#9ab", alpha=0.5, label="training episodes")
-        k = max(1, min(window, len(ret)))
+        shown = slice(None, None, max(1, len(ret) // 2000))  # at most ~2000 points drawn
+        ax.plot(x[shown], ret[shown], ".", ms=2, color="#9ab", alpha=0.5,
+                label="training episodes")
+        k = max(1, min(window or max(20, len(ret) // 40), len(ret)))
         run = np.convolve(ret, np.ones(k) / k, mode="valid")
         ax.plot(x[k - 1:], run, color="#1f4e79", lw=2, label=f"running mean ({k})")
     colours = ["#d62728", "#7f7f7f", "#2ca02c", "#9467bd", "#ff7f0e"]
@@ -144,7 +147,7 @@ def plot_learning_curve(episodes_csv, path, baselines=None, title=None, window=2
         if math.isfinite(lo):
             ax.axhspan(lo, hi, color=c, alpha=0.12)
     ax.set_xlabel("env steps" if agents_per_step == 1 else
-                  f"env steps (x {agents_per_step} agent steps)")
+                  f"env steps (one env step = {agents_per_step} agent steps)")
     ax.set_ylabel("episode return")
     if title:
         ax.set_title(title, fontsize=9)

@@ -14,6 +14,7 @@ N_AGENTS = 16
 
 def test_slots_shapes_and_auto_reset():
     venv = make_agent_vec_env("vertex_env/Nematic-v0", n_envs=2, seed=10, **SMALL)
+    assert isinstance(venv, AgentVecEnv)
     assert venv.num_envs == 2 * N_AGENTS
     obs = venv.reset()
     assert obs.shape == (venv.num_envs,) + venv.observation_space.shape

@@ -19,7 +19,8 @@ from gymnasium.envs.registration import load_env_creator
 from pettingzoo import ParallelEnv
 
 from ..envs import ENV_IDS
-from ..envs.config import ConfigError, check_bool, check_choice, check_int
+from ..envs.base import KIND_CODES
+from ..envs.config import SCENE_FIELDS, ConfigError, check_bool, check_choice, check_int
 from ..envs.defect_placement import DefectPlacementEnv
 from ..envs.nematic import NematicEnv
 from . import local
@@ -229,10 +230,7 @@ class VertexParallelEnv(ParallelEnv):
         if options:
             if not isinstance(options, dict):
                 raise ConfigError(f"reset options must be a dict, got {type(options).__name__}")
-            known = set(self.task._rules) | {"scene", "reward_weights"}
-            from ..envs.config import SCENE_FIELDS
-
-            known |= set(SCENE_FIELDS)
+            known = set(self.task._rules) | {"scene", "reward_weights"} | set(SCENE_FIELDS)
             task_options = {}
             for key, value in options.items():
                 if key == "reward_mode":
@@ -386,8 +384,6 @@ class VertexParallelEnv(ParallelEnv):
                 ok = found["charge"] == 1.0
                 kind = self.task.config["target_kind"]
                 if kind != "any":
-                    from ..envs.base import KIND_CODES
-
                     ok &= found["kind"] == KIND_CODES[kind]
                 idx = np.flatnonzero(ok)
                 matched = int(idx[np.argmin(m["distance_to_target"][idx])])
