@@ -68,6 +68,16 @@ def common_defaults() -> dict:
     }
 
 
+def flat_layout(dict_space) -> dict:
+    """Where each entry of a Dict space sits in its flattened vector: ``{key: (slice, shape)}``."""
+    out, start = {}, 0
+    for key, sp in dict_space.spaces.items():
+        n = int(np.prod(sp.shape))
+        out[key] = (slice(start, start + n), sp.shape)
+        start += n
+    return out
+
+
 class VertexEnv(gym.Env):
     """Base class of the vertex-model environments; see ``NematicEnv`` for the documentation."""
 
@@ -154,12 +164,7 @@ class VertexEnv(gym.Env):
     @property
     def flat_layout(self) -> dict:
         """Where each Dict entry sits in the flat observation: ``{key: (slice, shape)}``."""
-        out, start = {}, 0
-        for key, sp in self.dict_observation_space.spaces.items():
-            n = int(np.prod(sp.shape))
-            out[key] = (slice(start, start + n), sp.shape)
-            start += n
-        return out
+        return flat_layout(self.dict_observation_space)
 
     # ================================================================== actions
     def zeta_for_action(self, action) -> np.ndarray:

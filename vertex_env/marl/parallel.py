@@ -19,7 +19,7 @@ from gymnasium.envs.registration import load_env_creator
 from pettingzoo import ParallelEnv
 
 from ..envs import ENV_IDS
-from ..envs.base import KIND_CODES
+from ..envs.base import KIND_CODES, flat_layout
 from ..envs.config import SCENE_FIELDS, ConfigError, check_bool, check_choice, check_int
 from ..envs.defect_placement import DefectPlacementEnv
 from ..envs.nematic import NematicEnv
@@ -217,12 +217,7 @@ class VertexParallelEnv(ParallelEnv):
     def layout(self) -> dict:
         """Where each Dict entry of an agent's observation sits in the flat one: key -> (slice,
         shape)."""
-        out, start = {}, 0
-        for key, sp in self.dict_observation_space.spaces.items():
-            n = int(np.prod(sp.shape))
-            out[key] = (slice(start, start + n), sp.shape)
-            start += n
-        return out
+        return flat_layout(self.dict_observation_space)
 
     # ================================================================== episode
     def reset(self, seed=None, options=None):
