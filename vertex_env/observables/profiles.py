@@ -175,16 +175,24 @@ class DefectProfiles:
             annulus = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
             nd = max(self.n_defects, 1)
             f = {k: self._sides[:, k] / annulus / nd for k in range(N_SIDES_MAX + 1)}
-            jn, sp, sg, spp, sgg, spg = self._junctions.T
-            cov = spg / jn - (sp / jn) * (sg / jn)
-            vp = spp / jn - (sp / jn) ** 2
-            vg = sgg / jn - (sg / jn) ** 2
-            denom = np.sqrt(vp * vg)
-            tiny = 1e-12 * (np.abs(sp / jn) + 1) * (np.abs(sg / jn) + 1)
-            corr = np.where((jn >= 2) & (denom > tiny), cov / denom, np.nan)
+        jn = self._junctions[:, 0]
+        corr = correlation_from_moments(self._junctions)
         return Profiles(0.5 * (edges[1:] + edges[:-1]), edges, area, q, kappa, f,
-                        np.clip(corr, -1.0, 1.0), n.astype(np.int64),
+                        corr, n.astype(np.int64),
                         jn.astype(np.int64), self.n_defects, self.n_snapshots)
+
+
+def correlation_from_moments(m):
+    """Pearson correlation per bin from sums of (1, x, y, x^2, y^2, xy); NaN where undefined."""
+    n, sx, sy, sxx, syy, sxy = np.asarray(m, float).T
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cov = sxy / n - (sx / n) * (sy / n)
+        vx = sxx / n - (sx / n) ** 2
+        vy = syy / n - (sy / n) ** 2
+        den = np.sqrt(vx * vy)
+        tiny = 1e-12 * (np.abs(sx / n) + 1) * (np.abs(sy / n) + 1)
+        c = np.where((n >= 2) & (den > tiny), cov / den, np.nan)
+    return np.clip(c, -1.0, 1.0)
 
 
 def defect_profiles(sims, dr: float = 0.2, r_max: float | None = None,

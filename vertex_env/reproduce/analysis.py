@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..observables.profiles import correlation_from_moments
+
 from .store import read_runs
 
 
@@ -85,19 +87,6 @@ def pool_profiles(runs) -> dict:
             pooled["junction_counts"] = m[:, 0]
         out[step] = pooled
     return out
-
-
-def correlation_from_moments(m):
-    """Pearson correlation per bin from sums of (1, x, y, x^2, y^2, xy); NaN where undefined."""
-    n, sx, sy, sxx, syy, sxy = np.asarray(m, float).T
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cov = sxy / n - (sx / n) * (sy / n)
-        vx = sxx / n - (sx / n) ** 2
-        vy = syy / n - (sy / n) ** 2
-        den = np.sqrt(vx * vy)
-        tiny = 1e-12 * (np.abs(sx / n) + 1) * (np.abs(sy / n) + 1)
-        c = np.where((n >= 2) & (den > tiny), cov / den, np.nan)
-    return np.clip(c, -1.0, 1.0)
 
 
 def tissue_means(runs, step) -> dict:
