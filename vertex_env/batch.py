@@ -14,6 +14,7 @@ from numba import njit, prange
 from numba.typed import List
 
 from . import parameters as P
+from .effects import PARALLEL
 from .scene import Scene
 from .simulation import Simulation
 from .stepper import advance
@@ -47,7 +48,8 @@ class SimulationBatch:
         if any(s.scene.integrator == "adaptive" for s in sims):
             raise ValueError("batches take fixed-step schemes (their replicas stay in step)")
         self.simulations = sims
-        self._flags = flags.pop()
+        # threads go to the replicas; the threaded passes give the same bits as the serial ones
+        self._flags = flags.pop() & ~PARALLEL
         self._tissues, self._geoms, self._works = List(), List(), List()
         for s in sims:
             self._tissues.append(s._tissue)

@@ -1,6 +1,7 @@
-"""Steps per second against tissue size, for ``vertex-env bench``.
+"""Steps per second against tissue size, threads and batched replicas, for ``vertex-env bench``.
 
-Two scenes: ``passive`` (effects area and perimeter: the passive vertex model, no T1) and
+Effect sets (``SCENES``): ``passive`` (area and perimeter: the passive vertex model, no T1),
+``passive_t1`` (with the T1 rule), ``active`` (with the shape-tension coupling, no T1) and
 ``full`` (the paper's scene, ``Scene()``'s effects: area, perimeter, shape-tension coupling, T1).
 For each scene and size the tissue is built, warmed up (the first call compiles or loads the
 numba kernels, and the first steps relax the initial lattice), then stepped ``repeats`` times for
@@ -21,6 +22,8 @@ from .simulation import Simulation
 
 SCENES = {
     "passive": dict(effects=("area", "perimeter")),
+    "passive_t1": dict(effects=("area", "perimeter", "t1"), p0=3.8),
+    "active": dict(effects=("area", "perimeter", "shape_tension")),
     "full": dict(),
 }
 DEFAULT_SIZES = (8, 16, 32, 64, 128)
@@ -149,3 +152,96 @@ def format_csv(rows) -> str:
     for r in rows:
         writer.writerow(asdict(r))
     return buf.getvalue()
+
+
+# --------------------------------------------------------------------------- threads
+@dataclass
+class ThreadRow:
+    scene: str
+    nx: int
+    cells: int
+    threads: int
+    wall_steps_per_s: float  # median; threads share the process's CPU time, so wall clock only
+    speedup: float  # against threads = 1 at the same size
+
+
+def bench_threads(sizes=(64, 128), threads=(1, 2), scene="full", repeats=5, seconds=2.0,
+                  warmup_steps=200, progress=None):
+    """Wall-clock steps/s of one tissue with ``Scene(threads=t)`` (bit-identical runs)."""
+    rows = []
+    for n in sizes:
+        base = None
+        for t in threads:
+            sc = Scene(nx=int(n), ny=int(n), threads=int(t), **SCENES[scene])
+            wall, _, _, _ = bench_one(sc, repeats=repeats, seconds=seconds,
+                                      warmup_steps=warmup_steps)
+            base = wall if base is None else base
+            row = ThreadRow(scene=scene, nx=sc.nx, cells=sc.n_cells, threads=int(t),
+                            wall_steps_per_s=wall, speedup=wall / base)
+            rows.append(row)
+            if progress is not None:
+                progress(row)
+    return rows
+
+
+def format_threads(rows) -> str:
+    lines = ["| scene | size | cells | threads | steps/s (wall) | speed-up |",
+             "|---|---|---:|---:|---:|---:|"]
+    lines += [f"| {r.scene} | {r.nx}x{r.nx} | {r.cells} | {r.threads} | "
+              f"{r.wall_steps_per_s:,.0f} | {r.speedup:.2f} |" for r in rows]
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- batches
+@dataclass
+class BatchRow:
+    nx: int
+    replicas: int
+    interval: float  # simulated time per env step (one control interval)
+    loop_env_steps_per_s: float  # B separate simulations advanced one after another in Python
+    batch_env_steps_per_s: float  # the same B tissues in one compiled call (SimulationBatch)
+    ratio: float
+
+
+def bench_batch(replicas=(1, 8, 64), nx=16, interval=1.0, repeats=3, scene="full",
+                progress=None):
+    """Env steps per second (replica-intervals per second: the core's share of a vectorised
+    environment step, no observations) of B separate simulations in a Python loop against
+    one ``SimulationBatch`` of the same B tissues; both warm, same scenes and seeds."""
+    from .batch import SimulationBatch
+
+    rows = []
+    for b in replicas:
+        sc = Scene(nx=int(nx), ny=int(nx), **SCENES[scene])
+        sims = [Simulation(sc.replace(seed=sc.seed + i)).run(interval) for i in range(b)]
+        batch = SimulationBatch.from_scene(sc, b)  # the same seeds, separate tissues
+        batch.run(interval)
+
+        def loop():
+            for sim in sims:
+                sim.run(interval)
+
+        loop_s = statistics.median(_wall(loop) for _ in range(max(repeats, 1)))
+        batch_s = statistics.median(_wall(lambda: batch.run(interval))
+                                    for _ in range(max(repeats, 1)))
+        row = BatchRow(nx=sc.nx, replicas=int(b), interval=float(interval),
+                       loop_env_steps_per_s=b / loop_s, batch_env_steps_per_s=b / batch_s,
+                       ratio=loop_s / batch_s)
+        rows.append(row)
+        if progress is not None:
+            progress(row)
+    return rows
+
+
+def _wall(fn):
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def format_batch(rows) -> str:
+    lines = ["| size | replicas B | interval | env steps/s, Python loop | env steps/s, batch | "
+             "ratio |", "|---|---:|---:|---:|---:|---:|"]
+    lines += [f"| {r.nx}x{r.nx} | {r.replicas} | {r.interval:g} | {r.loop_env_steps_per_s:,.1f} | "
+              f"{r.batch_env_steps_per_s:,.1f} | {r.ratio:.2f} |" for r in rows]
+    return "\n".join(lines)

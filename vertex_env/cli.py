@@ -216,6 +216,17 @@ def _sizes(text):
     return sizes
 
 
+def _counts(text):
+    """A comma-separated list of positive integers; '' is the empty list (skip that table)."""
+    try:
+        values = [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"give integers like 1,8,64, got {text!r}")
+    if any(v < 1 for v in values):
+        raise argparse.ArgumentTypeError(f"counts must be >= 1, got {text!r}")
+    return values
+
+
 def cmd_bench(args) -> int:
     from . import bench
 
@@ -250,6 +261,26 @@ def cmd_bench(args) -> int:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(bench.format_csv(rows))
         print(f"wrote {path}", file=sys.stderr)
+    if args.threads and args.thread_sizes:
+        print(f"vertex-env bench: threads {args.threads} at sizes {args.thread_sizes} (full "
+              "scene, wall clock)", file=sys.stderr, flush=True)
+        trows = bench.bench_threads(sizes=args.thread_sizes, threads=args.threads,
+                                    repeats=args.repeats, seconds=args.seconds,
+                                    warmup_steps=args.warmup,
+                                    progress=lambda r: print(f"  {r.nx}x{r.nx} threads {r.threads}: "
+                                                             f"{r.wall_steps_per_s:,.0f} steps/s",
+                                                             file=sys.stderr, flush=True))
+        print()
+        print(bench.format_threads(trows))
+    if args.batch:
+        print(f"vertex-env bench: batches of {args.batch} replicas of {args.batch_size}x"
+              f"{args.batch_size}, interval {args.interval}", file=sys.stderr, flush=True)
+        brows = bench.bench_batch(replicas=args.batch, nx=args.batch_size, interval=args.interval,
+                                  progress=lambda r: print(f"  B = {r.replicas}: ratio "
+                                                           f"{r.ratio:.2f}", file=sys.stderr,
+                                                           flush=True))
+        print()
+        print(bench.format_batch(brows))
     return 0
 
 
@@ -310,6 +341,16 @@ def build_parser() -> argparse.ArgumentParser:
                             "process's CPU time, steadier on a busy machine)")
     bench.add_argument("--markdown", action="store_true", help="print a markdown table")
     bench.add_argument("--csv", metavar="PATH", help="also write the rows as CSV to PATH")
+    bench.add_argument("--threads", type=_counts, default=[1, 2],
+                       help="thread counts for the threads table (default 1,2; '' for none)")
+    bench.add_argument("--thread-sizes", type=_counts, default=[64, 128],
+                       help="sizes of the threads table (default 64,128)")
+    bench.add_argument("--batch", type=_counts, default=[1, 8, 64],
+                       help="replica counts for the batch table (default 1,8,64; '' for none)")
+    bench.add_argument("--batch-size", type=int, default=16,
+                       help="tissue size of the batch table (default 16: 16x16)")
+    bench.add_argument("--interval", type=float, default=1.0,
+                       help="simulated time per env step in the batch table (default 1.0)")
     bench.set_defaults(func=cmd_bench)
 
     from .accuracy.command import DESCRIPTION, HELP, add_arguments, cmd_accuracy

@@ -16,7 +16,7 @@ from .parameters import BAD_CELL, BAD_EDGE, OK, TOO_MANY_SIDES
 
 GEOMETRY_FIELDS = (
     "edge", "length", "area", "perimeter", "centre", "sides", "cell_edges", "gyration",
-    "director", "elongation", "diag", "all_cells", "changed_cells",
+    "director", "elongation", "diag", "all_cells", "changed_cells", "vertex_fans",
 )
 Geometry = namedtuple("Geometry", GEOMETRY_FIELDS)
 Geometry.__doc__ = """Per-junction ``edge`` (nj, 2) (vector of half-edge 2j) and ``length``;
@@ -25,19 +25,22 @@ per-cell ``area``, ``perimeter``, ``centre`` (mean of the vertices, not wrapped)
 of cell c in CCW order from ``cell_he[c]``, kept up to date by the step loop after each T1, so
 the cell pass reads independent rows instead of chasing ``he_next``); ``diag`` = [status,
 offending index]; ``all_cells`` = 0..nc-1 and ``changed_cells`` (scratch) are the index lists
-the cell pass runs over."""
+the cell pass runs over; ``vertex_fans[v]`` the out-going half-edges of vertex v in increasing
+order, padded with -1 (-2 in column 0: more than four, walk the fan), kept up to date like the
+cell table, for the threaded force gather."""
 
 ISOTROPY_TOLERANCE = 1e-12
 MAX_SIDES = 32  # capacity of a cell-table row; a cell with more sides stops the run (TOO_MANY_SIDES)
 
 
-def allocate_geometry(nj: int, nc: int) -> Geometry:
+def allocate_geometry(nv: int, nj: int, nc: int) -> Geometry:
     return Geometry(
         edge=np.zeros((nj, 2)), length=np.zeros(nj), area=np.zeros(nc), perimeter=np.zeros(nc),
         centre=np.zeros((nc, 2)), sides=np.zeros(nc, np.int64),
         cell_edges=np.full((nc, MAX_SIDES), -1, np.int32), gyration=np.zeros((nc, 3)), director=np.zeros((nc, 2)),
         elongation=np.zeros(nc), diag=np.zeros(2, np.int64),
         all_cells=np.arange(nc, dtype=np.int64), changed_cells=np.zeros(nc, np.int64),
+        vertex_fans=np.full((nv, 4), -1, np.int64),
     )
 
 
@@ -60,7 +63,35 @@ def rebuild_cell_row(tissue, geom, c):
 
 
 @kernel
+def rebuild_fan_row(vertex_he, he_prev, fans, v):
+    """Row v of the vertex table: v's out-going half-edges, sorted (insertion sort of <= 4)."""
+    for k in range(4):
+        fans[v, k] = -1
+    h0 = vertex_he[v]
+    if h0 < 0:
+        return
+    h = h0
+    n = 0
+    while True:
+        if n == 4:
+            fans[v, 0] = -2
+            return
+        k = n
+        while k > 0 and fans[v, k - 1] > h:
+            fans[v, k] = fans[v, k - 1]
+            k -= 1
+        fans[v, k] = h
+        n += 1
+        h = he_prev[h] ^ 1
+        if h == h0:
+            return
+
+
+@kernel
 def build_cell_table(tissue, geom):
+    """The cell table and the vertex table of the whole tissue."""
+    for v in range(tissue.vertex_he.shape[0]):
+        rebuild_fan_row(tissue.vertex_he, tissue.he_prev, geom.vertex_fans, v)
     for c in range(tissue.cell_he.shape[0]):
         if not rebuild_cell_row(tissue, geom, c):
             geom.diag[1] = c
@@ -87,23 +118,30 @@ def one_junction(he_origin, he_shift, box, pos, edge, length, j):
 
 
 @kernel
-def junction_geometry(tissue, pos, geom, max_edge):
-    """Edge vectors and lengths; returns BAD_EDGE at the first non-finite or over-long edge."""
-    status = OK
-    alive = tissue.junction_alive
-    he_origin = tissue.he_origin
-    he_shift = tissue.he_shift
-    box = tissue.box
-    edge = geom.edge
-    length = geom.length
+def junction_block(alive, he_origin, he_shift, box, pos, edge, length, max_edge):
+    """Edge vectors and lengths of a block of junctions: the whole arrays, or the slices
+    ``[lo:hi]`` (``[2 lo:2 hi]`` per half-edge) the threaded pass gives each thread. A loop
+    from 0 lets the compiler drop numba's negative-index checks (a loop from ``lo`` is a third
+    slower). Returns the first broken junction of the block (non-finite or over-long), or -1."""
+    first = -1
     for j in range(alive.shape[0]):
         if alive[j] == 0:
             continue
         value = one_junction(he_origin, he_shift, box, pos, edge, length, j)
-        if not value < max_edge and status == OK:
-            status = BAD_EDGE
-            geom.diag[1] = j
-    return status
+        if not value < max_edge and first < 0:
+            first = j
+    return first
+
+
+@kernel
+def junction_geometry(tissue, pos, geom, max_edge):
+    """Edge vectors and lengths; returns BAD_EDGE at the first non-finite or over-long edge."""
+    first = junction_block(tissue.junction_alive, tissue.he_origin, tissue.he_shift, tissue.box,
+                           pos, geom.edge, geom.length, max_edge)
+    if first >= 0:
+        geom.diag[1] = first
+        return BAD_EDGE
+    return OK
 
 
 @kernel
@@ -219,6 +257,20 @@ def refresh_around_vertex(tissue, pos, geom, v, max_edge):
         if h == h0:
             break
     return ok
+
+
+@kernel
+def refresh_fan_rows(tissue, geom, first_event):
+    """Vertex-table rows of the vertices whose fans the events since ``first_event`` changed
+    (the merged vertex; the split vertex and the one it created). A merge leaves every other
+    vertex's out-going half-edges as they were."""
+    last = min(tissue.counters[COUNTER_EVENTS], tissue.events.shape[0])
+    for k in range(first_event, last):
+        v = np.int64(tissue.events[k, 2])
+        rebuild_fan_row(tissue.vertex_he, tissue.he_prev, geom.vertex_fans, v)
+        if tissue.events[k, 1] == EVENT_RESOLVE:
+            w = tissue.he_origin[2 * np.int64(tissue.events[k, 7]) + 1]
+            rebuild_fan_row(tissue.vertex_he, tissue.he_prev, geom.vertex_fans, w)
 
 
 @kernel

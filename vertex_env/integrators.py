@@ -1,8 +1,8 @@
 """Time integrators. They move positions and tensions with rates from ``effects.compose``;
 they know nothing of the model. Topology events (wrap, T1) happen between steps, never inside.
 
-- ``euler``: the paper's first-order scheme, r += dt F(r, gamma), gamma += dt rate; one fused
-  loop that also keeps the state it overwrites (for roll-back).
+- ``euler``: the paper's first-order scheme, r += dt F(r, gamma), gamma += dt rate, keeping
+  the state it overwrites (for roll-back); with ``Scene.threads`` > 1 the same loops in chunks.
 - ``heun`` (2nd order), ``rk4`` (classical 4th order): explicit Runge-Kutta from a Butcher
   table; the tension ODE goes through the same stages as the positions.
 - ``adaptive``: Bogacki-Shampine 3(2) with error control; a step is accepted when the max-norm
@@ -13,6 +13,7 @@ import numpy as np
 
 from vertex_env._jit import kernel
 
+from . import parallel
 from .effects.compose import evaluate_rates, geometry
 from .mesh.halfedge import COUNTER_STEP
 from .parameters import DT, OK, STEP_UNDERFLOW, TOLERANCE
@@ -35,36 +36,31 @@ BS3_E = np.array([2 / 9 - 7 / 24, 1 / 3 - 1 / 4, 4 / 9 - 1 / 3, -1 / 8])
 
 @kernel
 def euler_update(tissue, work, params):
+    """r += dt F, gamma += dt rate, keeping the old state for roll-back."""
     dt = params[DT]
-    lx = tissue.box[0]
-    ly = tissue.box[1]
-    pos = tissue.pos
-    prev = work.pos_prev
-    force = work.force
-    outside = False
-    for v in range(pos.shape[0]):
-        x = pos[v, 0]
-        y = pos[v, 1]
-        prev[v, 0] = x
-        prev[v, 1] = y
-        x += dt * force[v, 0]
-        y += dt * force[v, 1]
-        pos[v, 0] = x
-        pos[v, 1] = y
-        if not (0.0 <= x < lx and 0.0 <= y < ly):
-            outside = True
-    tension = tissue.tension
-    tension_prev = work.tension_prev
-    rate = work.tension_rate
-    for j in range(tension.shape[0]):
-        g = tension[j]
-        tension_prev[j] = g
-        tension[j] = g + dt * rate[j]
+    outside = parallel.move_vertices(tissue.pos, work.pos_prev, work.force, dt, tissue.box[0],
+                                     tissue.box[1])
+    parallel.move_tensions(tissue.tension, work.tension_prev, work.tension_rate, dt)
+    finish_euler(tissue, work, dt, outside)
+
+
+@kernel
+def finish_euler(tissue, work, dt, outside):
     work.saved[0] = tissue.clock[0]
     work.saved[1] = tissue.counters[COUNTER_STEP]
     tissue.clock[0] += dt
     tissue.counters[COUNTER_STEP] += 1
-    work.status[NEEDS_WRAP] = 1 if outside else 0
+    work.status[NEEDS_WRAP] = 1 if outside > 0 else 0
+
+
+@kernel
+def euler_update_threaded(tissue, work, params):
+    """``euler_update`` on threads (``Scene.threads`` > 1): the same arithmetic, same result."""
+    dt = params[DT]
+    outside = parallel.euler_moves(tissue.pos, work.pos_prev, work.force, tissue.tension,
+                                   work.tension_prev, work.tension_rate, dt, tissue.box[0],
+                                   tissue.box[1], parallel.n_chunks(tissue.pos.shape[0], params))
+    finish_euler(tissue, work, dt, outside)
 
 
 @kernel

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .effects import PAPER_EFFECTS, REGISTRY, flags_for
+from .effects import PAPER_EFFECTS, PARALLEL, REGISTRY, flags_for
 from .integrators import INTEGRATORS
 from .mesh.build import HEX_SIDE
 from . import parameters as P
@@ -39,6 +39,8 @@ class Scene:
         seed: seed of the initial perturbation.
         effects: the physical effects in play (see ``vertex_env.effects.REGISTRY``).
         integrator: time scheme. tolerance: error target of adaptive schemes. dtype: precision.
+        threads: threads for the passes over one tissue (1: the serial kernels). Results are
+            bit-identical for any value; more than the machine has run as many as it has.
     """
 
     nx: int = 32
@@ -57,10 +59,11 @@ class Scene:
     integrator: str = "euler"
     tolerance: float = 1e-6
     dtype: str = "float64"
+    threads: int = 1
 
     def __post_init__(self):
         object.__setattr__(self, "effects", tuple(self.effects))
-        for name in ("nx", "ny", "seed"):
+        for name in ("nx", "ny", "seed", "threads"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
                 raise SceneError(f"{name} must be an integer, got {value!r}")
@@ -73,6 +76,8 @@ class Scene:
             raise SceneError(f"ny must be even for a periodic hexagonal lattice, got {self.ny}")
         if self.seed < 0:
             raise SceneError(f"seed must be >= 0, got {self.seed}")
+        if self.threads < 1:
+            raise SceneError(f"threads must be >= 1, got {self.threads}")
         floats = ("p0", "k_p", "zeta", "tau", "dt", "l0", "hold", "l_new", "perturbation",
                   "tolerance")
         for name in floats:
@@ -118,7 +123,9 @@ class Scene:
 
     @property
     def flags(self) -> int:
-        return flags_for(self.effects) | (INTEGRATORS.index(self.integrator) << P.INTEGRATOR_SHIFT)
+        threaded = PARALLEL if self.threads > 1 else 0
+        return (flags_for(self.effects) | threaded
+                | (INTEGRATORS.index(self.integrator) << P.INTEGRATOR_SHIFT))
 
     def has(self, effect: str) -> bool:
         return effect in self.effects
@@ -134,6 +141,7 @@ class Scene:
         params[P.L_NEW] = self.l_new
         params[P.MAX_EDGE] = 0.5 * float(np.min(box))
         params[P.TOLERANCE] = self.tolerance
+        params[P.CHUNKS] = 2 * self.threads  # two per thread: slack if a core is busy
         return params
 
     def replace(self, **changes) -> "Scene":

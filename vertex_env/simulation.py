@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections import namedtuple
 from pathlib import Path
 
+import numba
 import numpy as np
 from vertex_env._jit import kernel
 
@@ -109,7 +110,7 @@ class Simulation:
         self.scene = scene
         self._tissue = tissue
         nv, nj, nc = len(tissue.pos), len(tissue.junction_alive), len(tissue.cell_he)
-        self._geom = allocate_geometry(nj, nc)
+        self._geom = allocate_geometry(nv, nj, nc)
         self._work = allocate_work(nv, nj, nc)
         self._params = scene.kernel_params(tissue.box)
         self._flags = scene.flags
@@ -187,7 +188,9 @@ class Simulation:
                        desc="vertex_env", leave=False)
         left = n
         t_start = self.t
+        threads = numba.get_num_threads()
         try:
+            numba.set_num_threads(min(self.scene.threads, numba.config.NUMBA_NUM_THREADS))
             while left > 0:
                 status, done = advance(self._tissue, self._geom, self._work, self._params,
                                        self._flags, min(left, self.chunk_steps), t_end)
@@ -200,6 +203,7 @@ class Simulation:
                 if done == 0 and status == P.OK:
                     break  # the adaptive scheme reached t_end
         finally:
+            numba.set_num_threads(threads)
             if bar is not None:
                 bar.close()
         return self

@@ -19,28 +19,30 @@ import numpy as np
 from vertex_env._jit import kernel
 
 from . import t1
-from .effects import N_CALL_COUNTERS, NEED_SHAPE, SHAPE_TENSION, T1
+from . import parallel
+from .effects import N_CALL_COUNTERS, NEED_SHAPE, PARALLEL, SHAPE_TENSION, T1
 from .effects.compose import evaluate_rates, geometry
-from .geometry import rebuild_cell_row, refresh_after_events
+from .geometry import rebuild_cell_row, refresh_after_events, refresh_fan_rows
 from .integrators import (ADAPTIVE, EULER, MAX_STAGES, NEEDS_WRAP, adaptive_update, euler_update,
-                          fixed_rk_update)
+                          euler_update_threaded, fixed_rk_update)
 from .mesh.halfedge import COUNTER_EVENTS, COUNTER_STEP, wrap_vertices
 from .parameters import (BAD_TENSION, BAD_TOPOLOGY, INTEGRATOR_SHIFT, LOG_FULL, MAX_EDGE, OK,
                          TOO_MANY_SIDES)
 
-WORK_FIELDS = ("force", "tension_rate", "cell_terms", "pos_prev",
+WORK_FIELDS = ("force", "half_force", "tension_rate", "cell_terms", "pos_prev",
                "tension_prev", "saved", "status", "candidates", "touched", "calls", "stage_pos",
                "stage_tension", "k_pos", "k_tension")
 Work = namedtuple("Work", WORK_FIELDS)
 Work.__doc__ = """Scratch space of the step loop: forces, rates, per-cell force terms, the last good state (for roll-back),
 ``status`` = [a vertex left the box], T1 candidates, per-vertex change stamps, and ``calls``,
 how many times each effect was evaluated (tests use it to show disabled effects cost nothing),
-and the stage buffers of the Runge-Kutta schemes."""
+the stage buffers of the Runge-Kutta schemes, and ``half_force`` (2 nj, 2), each junction's push on
+each of its ends, which the threaded passes gather per vertex."""
 
 
 def allocate_work(nv: int, nj: int, nc: int) -> Work:
     return Work(
-        force=np.zeros((nv, 2)), tension_rate=np.zeros(nj), cell_terms=np.zeros((nc, 4)),
+        force=np.zeros((nv, 2)), half_force=np.zeros((2 * nj, 2)), tension_rate=np.zeros(nj), cell_terms=np.zeros((nc, 4)),
         pos_prev=np.zeros((nv, 2)),
         tension_prev=np.zeros(nj), saved=np.zeros(2), status=np.ones(1, np.int64), candidates=np.zeros(nj, np.int64), touched=np.full(nv, -1, np.int64),
         calls=np.zeros(N_CALL_COUNTERS, np.int64), stage_pos=np.zeros((nv, 2)),
@@ -54,6 +56,8 @@ def validate(tissue, geom, work, params, flags):
     """Geometry of the current positions; non-OK status if the state is broken."""
     status = geometry(tissue, tissue.pos, geom, work, params, flags)
     if status == OK and (flags & SHAPE_TENSION):
+        if (flags & PARALLEL) and parallel.count_non_finite(tissue.tension) == 0:
+            return status
         for j in range(tissue.tension.shape[0]):
             if not np.isfinite(tissue.tension[j]):
                 geom.diag[0] = BAD_TENSION
@@ -108,6 +112,7 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end):
             if changes > 0:
                 if not refresh_cell_rows(tissue, geom, first_event):
                     return TOO_MANY_SIDES, s
+                refresh_fan_rows(tissue, geom, first_event)
                 status = refresh_after_events(tissue, tissue.pos, geom, first_event,
                                               params[MAX_EDGE], (flags & NEED_SHAPE) != 0)
                 if status != OK:
@@ -116,7 +121,10 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end):
         if scheme == EULER:
             evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.force,
                            work.tension_rate)
-            euler_update(tissue, work, params)
+            if flags & PARALLEL:
+                euler_update_threaded(tissue, work, params)
+            else:
+                euler_update(tissue, work, params)
         else:
             evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.k_pos[0],
                            work.k_tension[0])

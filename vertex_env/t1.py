@@ -237,6 +237,27 @@ def candidate_ok(tissue, geom, touched, step, j):
 
 
 @kernel
+def scan_candidates(alive, lengths, prev_length, l0, cand):
+    """Live junctions shorter than l0 and shorter than at the previous step, into ``cand``
+    sorted by length (ties by index: deterministic); every live junction remembers its length.
+    Plain arrays, so the loop over all junctions reads no tuple fields. Returns the count."""
+    n = 0
+    for j in range(alive.shape[0]):
+        if alive[j] == 0:
+            continue
+        length = lengths[j]
+        if length < l0 and length < prev_length[j]:
+            k = n
+            while k > 0 and lengths[cand[k - 1]] > length:
+                cand[k] = cand[k - 1]
+                k -= 1
+            cand[k] = j
+            n += 1
+        prev_length[j] = length
+    return n
+
+
+@kernel
 def apply(tissue, geom, work, params, pos):
     """One T1 phase at the current time; returns the number of topology changes, or -1."""
     t = tissue.clock[0]
@@ -268,21 +289,9 @@ def apply(tissue, geom, work, params, pos):
     # 2. candidates: short and shrinking; every live junction remembers its length
     work.calls[CALL_T1_SCAN] += 1
     l0 = params[L0]
-    n = 0
+    n = scan_candidates(tissue.junction_alive, geom.length, tissue.prev_length, l0,
+                        work.candidates)
     cand = work.candidates
-    for j in range(tissue.junction_alive.shape[0]):
-        if tissue.junction_alive[j] == 0:
-            continue
-        length = geom.length[j]
-        if length < l0 and length < tissue.prev_length[j]:
-            # insertion sort by length, ties by index: deterministic
-            k = n
-            while k > 0 and geom.length[cand[k - 1]] > length:
-                cand[k] = cand[k - 1]
-                k -= 1
-            cand[k] = j
-            n += 1
-        tissue.prev_length[j] = length
     # 3. merge shortest first
     for m in range(n):
         j = cand[m]

@@ -5,11 +5,11 @@ the junction tensions of the coupling into vertex forces in one scatter pass ove
 with the tension rate of the coupling (zero without it).
 """
 
-from vertex_env._jit import kernel
+from vertex_env._jit import inline_kernel, kernel
 
 from ..parameters import MAX_EDGE
 from ..geometry import compute_geometry
-from . import (AREA, CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSION, NEED_SHAPE,
+from . import (AREA, PARALLEL, CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSION, NEED_SHAPE,
                PERIMETER, SHAPE_TENSION, area, perimeter, shape_tension)
 
 
@@ -19,18 +19,20 @@ def geometry(tissue, pos, geom, work, params, flags):
     with_shape = (flags & NEED_SHAPE) != 0
     if with_shape:
         work.calls[CALL_DIRECTORS] += 1
+    if flags & PARALLEL:
+        return parallel.compute_geometry(tissue, pos, geom, params, with_shape)
     return compute_geometry(tissue, pos, geom, params[MAX_EDGE], with_shape)
 
 
 @kernel
-def cell_terms(tissue, geom, work, params, flags):
-    """Per-cell row of ``work.cell_terms``: de/da, de/dp of the enabled elastic terms, and the
+def cell_terms(tissue, geom, work, params, flags, lo, hi):
+    """Rows lo..hi-1 of ``work.cell_terms``: de/da, de/dp of the enabled elastic terms, and the
     coupling's zeta * director (2 columns): one cache line per cell for the junction pass."""
     use_area = (flags & AREA) != 0
     use_perimeter = (flags & PERIMETER) != 0
     use_tension = (flags & SHAPE_TENSION) != 0
     terms = work.cell_terms
-    for c in range(tissue.cell_he.shape[0]):
+    for c in range(lo, hi):
         da = 0.0
         dp = 0.0
         if use_area:
@@ -47,41 +49,74 @@ def cell_terms(tissue, geom, work, params, flags):
         terms[c, 1] = dp
 
 
+@inline_kernel
+def junction_push(ex, ey, length, along, normal, gamma, zc, zs, use_tension, inv_tau):
+    """What junction j does to its two ends: a line tension ``along`` (+ gamma with the
+    coupling) along it, the pressure difference ``normal`` across it; returns the pushes on its
+    origin and on its end and d gamma/dt. Scalars only: a helper taking arrays would make numba
+    count references on every call (four times slower)."""
+    inv = 1.0 / length
+    tx = ex * inv
+    ty = ey * inv
+    rate = 0.0
+    if use_tension:
+        along += gamma
+        rate = shape_tension.tension_rate(gamma, zc, zs, tx, ty, inv_tau)
+    fa_x = along * tx
+    fa_y = along * ty
+    fn_x = -normal * ey
+    fn_y = normal * ex
+    return fa_x + fn_x, fa_y + fn_y, fn_x - fa_x, fn_y - fa_y, rate
+
+
 @kernel
 def junction_forces(alive, he_cell, he_origin, edge, length, terms, tension, use_tension,
                     inv_tau, force, tension_rate):
-    """One pass over the junctions: line tension along, pressure difference across, scattered
-    to both ends; and d gamma/dt. Plain arrays, so every load can be hoisted and kept."""
+    """One pass over the junctions, scattering each one's pushes to both ends in junction
+    order (``parallel.gather_forces`` adds them in the same order); and d gamma/dt."""
     force[:, :] = 0.0
     for j in range(alive.shape[0]):
         if alive[j] == 0:
             tension_rate[j] = 0.0
             continue
-        ex = edge[j, 0]
-        ey = edge[j, 1]
-        inv = 1.0 / length[j]
-        tx = ex * inv
-        ty = ey * inv
         left = he_cell[2 * j]
         right = he_cell[2 * j + 1]
-        along = terms[left, 1] + terms[right, 1]
-        normal = 0.5 * (terms[left, 0] - terms[right, 0])
-        if use_tension:
-            gamma = tension[j]
-            along += gamma
-            tension_rate[j] = shape_tension.tension_rate(gamma, terms, left, right, tx, ty, inv_tau)
-        else:
-            tension_rate[j] = 0.0
-        fa_x = along * tx
-        fa_y = along * ty
-        fn_x = -normal * ey
-        fn_y = normal * ex
+        ax, ay, bx, by, rate = junction_push(
+            edge[j, 0], edge[j, 1], length[j], terms[left, 1] + terms[right, 1],
+            0.5 * (terms[left, 0] - terms[right, 0]), tension[j],
+            terms[left, 2] + terms[right, 2], terms[left, 3] + terms[right, 3], use_tension,
+            inv_tau)
+        tension_rate[j] = rate
         va = he_origin[2 * j]
         vb = he_origin[2 * j + 1]
-        force[va, 0] += fa_x + fn_x
-        force[va, 1] += fa_y + fn_y
-        force[vb, 0] += fn_x - fa_x
-        force[vb, 1] += fn_y - fa_y
+        force[va, 0] += ax
+        force[va, 1] += ay
+        force[vb, 0] += bx
+        force[vb, 1] += by
+
+
+@kernel
+def junction_pushes(alive, he_cell, edge, length, terms, tension, use_tension, inv_tau,
+                    half_force, tension_rate):
+    """A block of junctions (slices, see ``geometry.junction_block``): each one's pushes stored
+    per half-edge (row 2j on its origin, 2j + 1 on its end) instead of scattered, for the
+    threaded gather; and d gamma/dt."""
+    for j in range(alive.shape[0]):
+        if alive[j] == 0:
+            tension_rate[j] = 0.0
+            continue
+        left = he_cell[2 * j]
+        right = he_cell[2 * j + 1]
+        ax, ay, bx, by, rate = junction_push(
+            edge[j, 0], edge[j, 1], length[j], terms[left, 1] + terms[right, 1],
+            0.5 * (terms[left, 0] - terms[right, 0]), tension[j],
+            terms[left, 2] + terms[right, 2], terms[left, 3] + terms[right, 3], use_tension,
+            inv_tau)
+        half_force[2 * j, 0] = ax
+        half_force[2 * j, 1] = ay
+        half_force[2 * j + 1, 0] = bx
+        half_force[2 * j + 1, 1] = by
+        tension_rate[j] = rate
 
 
 @kernel
@@ -98,7 +133,10 @@ def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_ra
         work.calls[CALL_PERIMETER] += 1
     if use_tension:
         work.calls[CALL_SHAPE_TENSION] += 1
-    cell_terms(tissue, geom, work, params, flags)
+    if flags & PARALLEL:
+        parallel.evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate)
+        return
+    cell_terms(tissue, geom, work, params, flags, 0, tissue.cell_he.shape[0])
     inv_tau = shape_tension.rate_constant(params) if use_tension else 0.0
     junction_forces(tissue.junction_alive, tissue.he_cell, tissue.he_origin, geom.edge,
                     geom.length, work.cell_terms, tension, use_tension, inv_tau, force, tension_rate)
@@ -118,3 +156,5 @@ def energies(tissue, geom, params, flags, tension):
     return passive, line
 
 
+# the threaded twins of the passes above; imported last, for they build on them
+from .. import parallel  # noqa: E402

@@ -27,16 +27,18 @@ def rate_constant(params):
 
 
 @inline_kernel
-def target_tension(terms, left, right, tx, ty):
+def target_tension(zc, zs, tx, ty):
+    """gamma0 of a junction with unit vector (tx, ty) between cells whose zeta * director
+    columns sum to (zc, zs)."""
     c2 = tx * tx - ty * ty
     s2 = 2.0 * tx * ty
-    return -0.5 * (c2 * (terms[left, 2] + terms[right, 2]) + s2 * (terms[left, 3] + terms[right, 3]))
+    return -0.5 * (c2 * zc + s2 * zs)
 
 
 @inline_kernel
-def tension_rate(gamma, terms, left, right, tx, ty, inv_tau):
+def tension_rate(gamma, zc, zs, tx, ty, inv_tau):
     """d gamma_j / dt = -(gamma_j - gamma0_j) / tau."""
-    return (target_tension(terms, left, right, tx, ty) - gamma) * inv_tau
+    return (target_tension(zc, zs, tx, ty) - gamma) * inv_tau
 
 
 @kernel

@@ -1,0 +1,199 @@
+"""Multi-threaded passes over one tissue (``Scene(threads=N)``), bit-identical to the serial ones.
+
+Every pass splits its elements into contiguous chunks, one or more per thread, and runs the
+serial kernel's own loop (``geometry.junction_block``, ``geometry.cells_geometry``,
+``compose.cell_terms``, ``move_vertices``) on each, given slices so that its loop starts at 0: the same code computes every number, so the results cannot
+differ. The one pass that sums into shared entries, the vertex forces, becomes a gather: each
+junction stores its two pushes (``compose.junction_pushes``), then each vertex adds those of its
+own junctions in increasing junction order (the sorted rows of ``Geometry.vertex_fans``), the
+order in which the serial scatter adds them.
+Failures are only counted here; when one is found the serial pass is rerun, so the status and
+the offender it names are those of a serial run.
+
+The T1 phase stays serial (it changes topology in a fixed order). ``Simulation`` sets the number
+of numba threads around each call; batches of replicas run the serial passes (they are
+parallel over replicas instead).
+"""
+import numpy as np
+from numba import njit, prange
+
+from .effects import SHAPE_TENSION, shape_tension
+from .effects.compose import cell_terms, junction_pushes
+from .geometry import cell_geometry, cells_geometry, junction_block, junction_geometry
+from .parameters import CHUNKS, MAX_EDGE, OK
+
+parallel_kernel = njit(cache=True, parallel=True, error_model="numpy")
+kernel = njit(cache=True, error_model="numpy")
+@kernel
+def chunk_bounds(n, k, chunks):
+    return (k * n) // chunks, ((k + 1) * n) // chunks
+
+
+@kernel
+def n_chunks(n, params):
+    """Pieces per loop: ``params[CHUNKS]`` (set from the scene's threads, not from
+    ``numba.get_num_threads()``, which would stop the kernels from being cached). Each piece
+    costs a call that takes the tissue's arrays out of its tuples (~1 us), so few and large."""
+    return max(1, min(n, np.int64(params[CHUNKS])))
+
+
+@parallel_kernel
+def junction_chunks(alive, he_origin, he_shift, box, pos, edge, length, max_edge, chunks):
+    """Edge vectors and lengths of every junction; returns how many chunks met a broken one."""
+    n = alive.shape[0]
+    bad = 0
+    for k in prange(chunks):
+        lo, hi = chunk_bounds(n, k, chunks)
+        if junction_block(alive[lo:hi], he_origin[2 * lo:2 * hi], he_shift[2 * lo:2 * hi], box,
+                          pos, edge[lo:hi], length[lo:hi], max_edge) >= 0:
+            bad += 1
+    return bad
+
+
+@parallel_kernel
+def cell_chunks(tissue, pos, geom, with_shape, params):
+    """Every cell's geometry (and director); returns how many chunks met an inverted cell."""
+    n = geom.all_cells.shape[0]
+    chunks = n_chunks(n, params)
+    bad = 0
+    for k in prange(chunks):
+        lo, hi = chunk_bounds(n, k, chunks)
+        if cells_geometry(tissue, pos, geom, with_shape, geom.all_cells[lo:hi], hi - lo) != OK:
+            bad += 1
+    return bad
+
+
+@kernel
+def compute_geometry(tissue, pos, geom, params, with_shape):
+    """``geometry.compute_geometry`` on threads (same results, same status and diag)."""
+    geom.diag[0] = OK
+    if junction_chunks(tissue.junction_alive, tissue.he_origin, tissue.he_shift, tissue.box, pos,
+                       geom.edge, geom.length, params[MAX_EDGE],
+                       n_chunks(tissue.junction_alive.shape[0], params)) > 0:
+        status = junction_geometry(tissue, pos, geom, params[MAX_EDGE])  # names the first one
+        geom.diag[0] = status
+        return status
+    if cell_chunks(tissue, pos, geom, with_shape, params) > 0:
+        status = cell_geometry(tissue, pos, geom, with_shape)
+        geom.diag[0] = status
+        return status
+    return OK
+
+
+@parallel_kernel
+def cell_term_chunks(tissue, geom, work, params, flags):
+    n = tissue.cell_he.shape[0]
+    chunks = n_chunks(n, params)
+    for k in prange(chunks):
+        lo, hi = chunk_bounds(n, k, chunks)
+        cell_terms(tissue, geom, work, params, flags, lo, hi)
+
+
+@parallel_kernel
+def push_chunks(alive, he_cell, edge, length, terms, tension, use_tension, inv_tau, half_force,
+                tension_rate, chunks):
+    n = alive.shape[0]
+    for k in prange(chunks):
+        lo, hi = chunk_bounds(n, k, chunks)
+        junction_pushes(alive[lo:hi], he_cell[2 * lo:2 * hi], edge[lo:hi], length[lo:hi], terms,
+                        tension[lo:hi], use_tension, inv_tau, half_force[2 * lo:2 * hi],
+                        tension_rate[lo:hi])
+
+
+@parallel_kernel
+def gather_forces(vertex_he, he_prev, fans, half_force, force):
+    """force[v] = the pushes of v's out-going half-edges, added in increasing index order (the
+    sorted rows of the vertex table), the order in which the serial scatter adds them."""
+    big = np.int64(1) << 62
+    for v in prange(vertex_he.shape[0]):
+        fx = 0.0
+        fy = 0.0
+        h0 = vertex_he[v]
+        if h0 >= 0 and fans[v, 0] != -2:
+            for k in range(4):
+                h = fans[v, k]
+                if h < 0:
+                    break
+                fx += half_force[h, 0]
+                fy += half_force[h, 1]
+        elif h0 >= 0:  # more than four half-edges (not a valid tissue): walk the fan in order
+            last = -1
+            while True:
+                best = big
+                h = h0
+                while True:
+                    if last < h < best:
+                        best = h
+                    h = he_prev[h] ^ 1
+                    if h == h0:
+                        break
+                if best == big:
+                    break
+                fx += half_force[best, 0]
+                fy += half_force[best, 1]
+                last = best
+        force[v, 0] = fx
+        force[v, 1] = fy
+
+
+@kernel
+def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate):
+    """``compose.evaluate_rates`` on threads (the caller keeps the call counters)."""
+    use_tension = (flags & SHAPE_TENSION) != 0
+    cell_term_chunks(tissue, geom, work, params, flags)
+    inv_tau = shape_tension.rate_constant(params) if use_tension else 0.0
+    push_chunks(tissue.junction_alive, tissue.he_cell, geom.edge, geom.length, work.cell_terms,
+                tension, use_tension, inv_tau, work.half_force, tension_rate,
+                n_chunks(tissue.junction_alive.shape[0], params))
+    gather_forces(tissue.vertex_he, tissue.he_prev, geom.vertex_fans, work.half_force, force)
+
+
+@parallel_kernel
+def count_non_finite(values):
+    bad = 0
+    for j in prange(values.shape[0]):
+        if not np.isfinite(values[j]):
+            bad += 1
+    return bad
+
+
+@kernel
+def move_vertices(pos, prev, force, dt, lx, ly):
+    """pos += dt force over a block of vertices, keeping the old positions; returns how many
+    left the box. The serial Euler step runs it on all vertices, the threaded one on slices."""
+    outside = 0
+    for v in range(pos.shape[0]):
+        x = pos[v, 0]
+        y = pos[v, 1]
+        prev[v, 0] = x
+        prev[v, 1] = y
+        x += dt * force[v, 0]
+        y += dt * force[v, 1]
+        pos[v, 0] = x
+        pos[v, 1] = y
+        if not (0.0 <= x < lx and 0.0 <= y < ly):
+            outside += 1
+    return outside
+
+
+@kernel
+def move_tensions(tension, tension_prev, rate, dt):
+    """gamma += dt rate over a block of junctions, keeping the old tensions."""
+    for j in range(tension.shape[0]):
+        g = tension[j]
+        tension_prev[j] = g
+        tension[j] = g + dt * rate[j]
+
+
+@parallel_kernel
+def euler_moves(pos, prev, force, tension, tension_prev, rate, dt, lx, ly, chunks):
+    """Both Euler moves in one threaded region; returns how many vertices left the box."""
+    nv = pos.shape[0]
+    nj = tension.shape[0]
+    outside = 0
+    for k in prange(chunks):
+        lo, hi = chunk_bounds(nv, k, chunks)
+        outside += move_vertices(pos[lo:hi], prev[lo:hi], force[lo:hi], dt, lx, ly)
+        lo, hi = chunk_bounds(nj, k, chunks)
+        move_tensions(tension[lo:hi], tension_prev[lo:hi], rate[lo:hi], dt)
+    return outside
