@@ -10,7 +10,8 @@ order in which the serial scatter adds them.
 Failures are only counted here; when one is found the serial pass is rerun, so the status and
 the offender it names are those of a serial run.
 
-The T1 phase stays serial (it changes topology in a fixed order). ``Simulation`` sets the number
+The T1 phase changes topology serially, in a fixed order; only its scan for candidates runs
+on threads (``scan_chunks``). ``Simulation`` sets the number
 of numba threads around each call; batches of replicas run the serial passes (they are
 parallel over replicas instead).
 """
@@ -21,8 +22,10 @@ from .effects import SHAPE_TENSION, shape_tension
 from .effects.compose import cell_terms, junction_pushes
 from .geometry import cell_geometry, cells_geometry, junction_block, junction_geometry
 from .parameters import CHUNKS, MAX_EDGE, OK
+from .t1 import scan_candidates
 
 parallel_kernel = njit(cache=True, parallel=True, error_model="numpy")
+MAX_CHUNKS = 256  # size of Work.chunk_counts
 kernel = njit(cache=True, error_model="numpy")
 @kernel
 def chunk_bounds(n, k, chunks):
@@ -34,7 +37,7 @@ def n_chunks(n, params):
     """Pieces per loop: ``params[CHUNKS]`` (set from the scene's threads, not from
     ``numba.get_num_threads()``, which would stop the kernels from being cached). Each piece
     costs a call that takes the tissue's arrays out of its tuples (~1 us), so few and large."""
-    return max(1, min(n, np.int64(params[CHUNKS])))
+    return max(1, min(n, MAX_CHUNKS, np.int64(params[CHUNKS])))
 
 
 @parallel_kernel
@@ -134,6 +137,39 @@ def gather_forces(vertex_he, he_prev, fans, half_force, force):
                 last = best
         force[v, 0] = fx
         force[v, 1] = fy
+
+
+@parallel_kernel
+def scan_lists(alive, lengths, prev_length, l0, lists, counts, chunks):
+    """``t1.scan_candidates`` on each chunk: chunk k's candidates (local indices, sorted) in
+    ``lists[lo:hi]``, their number in ``counts[k]``. Each thread scans the junctions whose
+    lengths it has just computed: read from the other core, they cost more than the scan."""
+    n = alive.shape[0]
+    for k in prange(chunks):
+        lo, hi = chunk_bounds(n, k, chunks)
+        counts[k] = scan_candidates(alive[lo:hi], lengths[lo:hi], prev_length[lo:hi], l0,
+                                    lists[lo:hi])
+
+
+@kernel
+def scan_chunks(alive, lengths, prev_length, l0, lists, counts, cand, chunks):
+    """The T1 candidates of all junctions, sorted as ``t1.scan_candidates`` sorts them: the
+    chunks' sorted lists merged in chunk order by the same stable insertion (ties by index)."""
+    scan_lists(alive, lengths, prev_length, l0, lists, counts, chunks)
+    n_all = alive.shape[0]
+    total = 0
+    for k in range(chunks):
+        lo, hi = chunk_bounds(n_all, k, chunks)
+        for i in range(counts[k]):
+            j = lo + lists[lo + i]
+            length = lengths[j]
+            m = total
+            while m > 0 and lengths[cand[m - 1]] > length:
+                cand[m] = cand[m - 1]
+                m -= 1
+            cand[m] = j
+            total += 1
+    return total
 
 
 @kernel

@@ -31,13 +31,14 @@ from .parameters import (BAD_TENSION, BAD_TOPOLOGY, INTEGRATOR_SHIFT, LOG_FULL, 
 
 WORK_FIELDS = ("force", "half_force", "tension_rate", "cell_terms", "pos_prev",
                "tension_prev", "saved", "status", "candidates", "touched", "calls", "stage_pos",
-               "stage_tension", "k_pos", "k_tension")
+               "stage_tension", "k_pos", "k_tension", "chunk_candidates", "chunk_counts")
 Work = namedtuple("Work", WORK_FIELDS)
 Work.__doc__ = """Scratch space of the step loop: forces, rates, per-cell force terms, the last good state (for roll-back),
 ``status`` = [a vertex left the box], T1 candidates, per-vertex change stamps, and ``calls``,
 how many times each effect was evaluated (tests use it to show disabled effects cost nothing),
 the stage buffers of the Runge-Kutta schemes, and ``half_force`` (2 nj, 2), each junction's push on
-each of its ends, which the threaded passes gather per vertex."""
+each of its ends, which the threaded passes gather per vertex, and the per-chunk T1 candidate
+lists of the threaded scan."""
 
 
 def allocate_work(nv: int, nj: int, nc: int) -> Work:
@@ -47,7 +48,8 @@ def allocate_work(nv: int, nj: int, nc: int) -> Work:
         tension_prev=np.zeros(nj), saved=np.zeros(2), status=np.ones(1, np.int64), candidates=np.zeros(nj, np.int64), touched=np.full(nv, -1, np.int64),
         calls=np.zeros(N_CALL_COUNTERS, np.int64), stage_pos=np.zeros((nv, 2)),
         stage_tension=np.zeros(nj), k_pos=np.zeros((MAX_STAGES, nv, 2)),
-        k_tension=np.zeros((MAX_STAGES, nj)),
+        k_tension=np.zeros((MAX_STAGES, nj)), chunk_candidates=np.zeros(nj, np.int64),
+        chunk_counts=np.zeros(parallel.MAX_CHUNKS, np.int64),
     )
 
 
@@ -106,7 +108,7 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end):
             wrap_vertices(tissue)
         if flags & T1:
             first_event = tissue.counters[COUNTER_EVENTS]
-            changes = t1.apply(tissue, geom, work, params, tissue.pos)
+            changes = t1.apply(tissue, geom, work, params, tissue.pos, (flags & PARALLEL) != 0)
             if changes < 0:
                 return BAD_TOPOLOGY, s
             if changes > 0:

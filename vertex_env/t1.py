@@ -140,6 +140,28 @@ def choose_lost_sector(tissue, v):
 
 
 @kernel
+def take_nearest_slot(free, counters, counter, target):
+    """Take the free slot nearest in index to ``target`` off the free list (ties: the latest
+    freed). A resolution so gets back the slots its own merge freed (or ones close by), and
+    neighbours keep neighbouring indices however many T1s happen: with the most recently
+    freed slot instead, new junctions land anywhere in the arrays, and the threaded passes
+    (one contiguous index range per thread) slowed by half after a few thousand T1s."""
+    n = counters[counter]
+    best = n - 1
+    dist = abs(free[best] - target)
+    for i in range(n - 2, -1, -1):
+        d = abs(free[i] - target)
+        if d < dist:
+            best = i
+            dist = d
+    slot = free[best]
+    free[best] = free[n - 1]
+    free[n - 1] = slot
+    counters[counter] = n - 1
+    return slot
+
+
+@kernel
 def resolve(tissue, v, new_length):
     """Split four-fold vertex ``v``; returns the new junction, or -1 if the vertex is not four-fold."""
     h1 = tissue.hold_he[v]
@@ -156,10 +178,8 @@ def resolve(tissue, v, new_length):
     cell_d = tissue.he_cell[h4]
     if tissue.counters[COUNTER_FREE_V] == 0 or tissue.counters[COUNTER_FREE_J] == 0:
         return -1
-    tissue.counters[COUNTER_FREE_V] -= 1
-    w = tissue.free_vertices[tissue.counters[COUNTER_FREE_V]]
-    tissue.counters[COUNTER_FREE_J] -= 1
-    k = tissue.free_junctions[tissue.counters[COUNTER_FREE_J]]
+    w = take_nearest_slot(tissue.free_vertices, tissue.counters, COUNTER_FREE_V, v)
+    k = take_nearest_slot(tissue.free_junctions, tissue.counters, COUNTER_FREE_J, h1 >> 1)
     # direction from the centre of A to the centre of B, both measured from v
     ax, ay = relative_centre(tissue, h1)
     bx, by = relative_centre(tissue, h3)
@@ -258,8 +278,9 @@ def scan_candidates(alive, lengths, prev_length, l0, cand):
 
 
 @kernel
-def apply(tissue, geom, work, params, pos):
-    """One T1 phase at the current time; returns the number of topology changes, or -1."""
+def apply(tissue, geom, work, params, pos, threaded):
+    """One T1 phase at the current time; returns the number of topology changes, or -1.
+    ``threaded``: scan for candidates on threads (``parallel.scan_chunks``, same list)."""
     t = tissue.clock[0]
     step = tissue.counters[COUNTER_STEP]
     touched = work.touched
@@ -289,8 +310,13 @@ def apply(tissue, geom, work, params, pos):
     # 2. candidates: short and shrinking; every live junction remembers its length
     work.calls[CALL_T1_SCAN] += 1
     l0 = params[L0]
-    n = scan_candidates(tissue.junction_alive, geom.length, tissue.prev_length, l0,
-                        work.candidates)
+    if threaded:
+        n = parallel.scan_chunks(tissue.junction_alive, geom.length, tissue.prev_length, l0,
+                                 work.chunk_candidates, work.chunk_counts, work.candidates,
+                                 parallel.n_chunks(tissue.junction_alive.shape[0], params))
+    else:
+        n = scan_candidates(tissue.junction_alive, geom.length, tissue.prev_length, l0,
+                            work.candidates)
     cand = work.candidates
     # 3. merge shortest first
     for m in range(n):
@@ -303,3 +329,6 @@ def apply(tissue, geom, work, params, pos):
         touched[v] = step
         changes += 1
     return changes
+
+
+from . import parallel  # noqa: E402  (its scan builds on scan_candidates above)
