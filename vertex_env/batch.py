@@ -14,7 +14,6 @@ from numba import njit, prange
 from numba.typed import List
 
 from . import parameters as P
-from .effects import PARALLEL
 from .scene import Scene
 from .simulation import Simulation
 from .stepper import advance
@@ -29,8 +28,9 @@ def advance_batch(tissues, geoms, works, params, flags, active, nsteps, t_end, o
             out[b, 0] = P.OK
             out[b, 1] = 0
             continue
+        # threads go to the replicas: each runs the serial passes (the same bits as threaded)
         status, done = advance(tissues[b], geoms[b], works[b], params[b], flags, np.int64(nsteps),
-                               t_end)
+                               t_end, None)
         out[b, 0] = status
         out[b, 1] = done
 
@@ -48,8 +48,7 @@ class SimulationBatch:
         if any(s.scene.integrator == "adaptive" for s in sims):
             raise ValueError("batches take fixed-step schemes (their replicas stay in step)")
         self.simulations = sims
-        # threads go to the replicas; the threaded passes give the same bits as the serial ones
-        self._flags = flags.pop() & ~PARALLEL
+        self._flags = flags.pop()
         self._tissues, self._geoms, self._works = List(), List(), List()
         for s in sims:
             self._tissues.append(s._tissue)

@@ -54,12 +54,12 @@ def finish_euler(tissue, work, dt, outside):
 
 
 @kernel
-def euler_update_threaded(tissue, work, params):
+def euler_update_threaded(tissue, work, params, chunks):
     """``euler_update`` on threads (``Scene.threads`` > 1): the same arithmetic, same result."""
     dt = params[DT]
     outside = parallel.euler_moves(tissue.pos, work.pos_prev, work.force, tissue.tension,
                                    work.tension_prev, work.tension_rate, dt, tissue.box[0],
-                                   tissue.box[1], parallel.n_chunks(tissue.pos.shape[0], params))
+                                   tissue.box[1], parallel.n_chunks(tissue.pos.shape[0], chunks))
     finish_euler(tissue, work, dt, outside)
 
 
@@ -80,17 +80,17 @@ def combine(pos, tension, k_pos, k_tension, a, stage, dt, out_pos, out_tension):
 
 
 @kernel
-def runge_kutta_stages(tissue, geom, work, params, flags, a, n_stages, dt):
+def runge_kutta_stages(tissue, geom, work, params, flags, a, n_stages, dt, chunks):
     """Rates of stages 1..n_stages-1 (stage 0 is already in k[0]); a stage that breaks the
     tissue stops with its status."""
     for i in range(1, n_stages):
         combine(tissue.pos, tissue.tension, work.k_pos, work.k_tension, a, i, dt,
                 work.stage_pos, work.stage_tension)
-        status = geometry(tissue, work.stage_pos, geom, work, params, flags)
+        status = geometry(tissue, work.stage_pos, geom, work, params, flags, chunks)
         if status != OK:
             return status
         evaluate_rates(tissue, geom, work, params, flags, work.stage_tension, work.k_pos[i],
-                       work.k_tension[i])
+                       work.k_tension[i], chunks)
     return OK
 
 
@@ -139,12 +139,12 @@ def error_norm(tissue, work, e, n_stages, dt, tolerance):
 
 
 @kernel
-def fixed_rk_update(tissue, geom, work, params, flags, scheme):
+def fixed_rk_update(tissue, geom, work, params, flags, scheme, chunks):
     """One Heun or RK4 step from the rates already in k[0]. The state changes only on success."""
     dt = params[DT]
     a = HEUN_A if scheme == HEUN else RK4_A
     n_stages = 2 if scheme == HEUN else 4
-    status = runge_kutta_stages(tissue, geom, work, params, flags, a, n_stages, dt)
+    status = runge_kutta_stages(tissue, geom, work, params, flags, a, n_stages, dt, chunks)
     if status == OK:
         combine(tissue.pos, tissue.tension, work.k_pos, work.k_tension, a, n_stages, dt,
                 work.stage_pos, work.stage_tension)
@@ -153,7 +153,7 @@ def fixed_rk_update(tissue, geom, work, params, flags, scheme):
 
 
 @kernel
-def adaptive_update(tissue, geom, work, params, flags, t_end):
+def adaptive_update(tissue, geom, work, params, flags, t_end, chunks):
     """One accepted Bogacki-Shampine step (retrying with smaller ones), not past ``t_end``.
 
     A stage that breaks the tissue counts as a rejected step. Returns STEP_UNDERFLOW when the
@@ -166,7 +166,7 @@ def adaptive_update(tissue, geom, work, params, flags, t_end):
         dt = dt_max
     for attempt in range(200):
         step = min(dt, t_end - tissue.clock[0])
-        status = runge_kutta_stages(tissue, geom, work, params, flags, BS3_A, 4, step)
+        status = runge_kutta_stages(tissue, geom, work, params, flags, BS3_A, 4, step, chunks)
         err = np.inf
         if status == OK:
             err = error_norm(tissue, work, BS3_E, 4, step, tolerance)

@@ -21,7 +21,7 @@ from numba import njit, prange
 from .effects import SHAPE_TENSION, shape_tension
 from .effects.compose import cell_terms, junction_pushes
 from .geometry import cell_geometry, cells_geometry, junction_block, junction_geometry
-from .parameters import CHUNKS, MAX_EDGE, OK
+from .parameters import OK
 from .t1 import scan_candidates
 
 parallel_kernel = njit(cache=True, parallel=True, error_model="numpy")
@@ -33,11 +33,11 @@ def chunk_bounds(n, k, chunks):
 
 
 @kernel
-def n_chunks(n, params):
-    """Pieces per loop: ``params[CHUNKS]`` (set from the scene's threads, not from
-    ``numba.get_num_threads()``, which would stop the kernels from being cached). Each piece
-    costs a call that takes the tissue's arrays out of its tuples (~1 us), so few and large."""
-    return max(1, min(n, MAX_CHUNKS, np.int64(params[CHUNKS])))
+def n_chunks(n, chunks):
+    """Pieces per loop: ``chunks`` (two per thread of the scene, passed down the step loop;
+    ``numba.get_num_threads()`` inside a kernel would stop it from being cached), at most
+    ``MAX_CHUNKS`` and never more than the elements."""
+    return max(1, min(n, MAX_CHUNKS, chunks))
 
 
 @parallel_kernel
@@ -54,10 +54,10 @@ def junction_chunks(alive, he_origin, he_shift, box, pos, edge, length, max_edge
 
 
 @parallel_kernel
-def cell_chunks(tissue, pos, geom, with_shape, params):
+def cell_chunks(tissue, pos, geom, with_shape, chunks):
     """Every cell's geometry (and director); returns how many chunks met an inverted cell."""
     n = geom.all_cells.shape[0]
-    chunks = n_chunks(n, params)
+    chunks = n_chunks(n, chunks)
     bad = 0
     for k in prange(chunks):
         lo, hi = chunk_bounds(n, k, chunks)
@@ -67,16 +67,16 @@ def cell_chunks(tissue, pos, geom, with_shape, params):
 
 
 @kernel
-def compute_geometry(tissue, pos, geom, params, with_shape):
+def compute_geometry(tissue, pos, geom, max_edge, with_shape, chunks):
     """``geometry.compute_geometry`` on threads (same results, same status and diag)."""
     geom.diag[0] = OK
     if junction_chunks(tissue.junction_alive, tissue.he_origin, tissue.he_shift, tissue.box, pos,
-                       geom.edge, geom.length, params[MAX_EDGE],
-                       n_chunks(tissue.junction_alive.shape[0], params)) > 0:
-        status = junction_geometry(tissue, pos, geom, params[MAX_EDGE])  # names the first one
+                       geom.edge, geom.length, max_edge,
+                       n_chunks(tissue.junction_alive.shape[0], chunks)) > 0:
+        status = junction_geometry(tissue, pos, geom, max_edge)  # names the first one
         geom.diag[0] = status
         return status
-    if cell_chunks(tissue, pos, geom, with_shape, params) > 0:
+    if cell_chunks(tissue, pos, geom, with_shape, chunks) > 0:
         status = cell_geometry(tissue, pos, geom, with_shape)
         geom.diag[0] = status
         return status
@@ -84,9 +84,9 @@ def compute_geometry(tissue, pos, geom, params, with_shape):
 
 
 @parallel_kernel
-def cell_term_chunks(tissue, geom, work, params, flags):
+def cell_term_chunks(tissue, geom, work, params, flags, chunks):
     n = tissue.cell_he.shape[0]
-    chunks = n_chunks(n, params)
+    chunks = n_chunks(n, chunks)
     for k in prange(chunks):
         lo, hi = chunk_bounds(n, k, chunks)
         cell_terms(tissue, geom, work, params, flags, lo, hi)
@@ -173,14 +173,14 @@ def scan_chunks(alive, lengths, prev_length, l0, lists, counts, cand, chunks):
 
 
 @kernel
-def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate):
+def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate, chunks):
     """``compose.evaluate_rates`` on threads (the caller keeps the call counters)."""
     use_tension = (flags & SHAPE_TENSION) != 0
-    cell_term_chunks(tissue, geom, work, params, flags)
+    cell_term_chunks(tissue, geom, work, params, flags, chunks)
     inv_tau = shape_tension.rate_constant(params) if use_tension else 0.0
     push_chunks(tissue.junction_alive, tissue.he_cell, geom.edge, geom.length, work.cell_terms,
                 tension, use_tension, inv_tau, work.half_force, tension_rate,
-                n_chunks(tissue.junction_alive.shape[0], params))
+                n_chunks(tissue.junction_alive.shape[0], chunks))
     gather_forces(tissue.vertex_he, tissue.he_prev, geom.vertex_fans, work.half_force, force)
 
 

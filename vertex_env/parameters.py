@@ -4,8 +4,8 @@ A scene is turned into one ``params`` float64 array and one ``flags`` integer; k
 them with these constants (numba freezes module-level integers at compile time).
 """
 # indices into params
-DT, K_P, P0, TAU, L0, HOLD, L_NEW, MAX_EDGE, TOLERANCE, CHUNKS = range(10)
-N_PARAMS = 10  # CHUNKS: how many pieces the threaded passes cut each loop into
+DT, K_P, P0, TAU, L0, HOLD, L_NEW, MAX_EDGE, TOLERANCE = range(9)
+N_PARAMS = 9
 
 # status codes returned by the step loop
 OK = 0

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .effects import PAPER_EFFECTS, PARALLEL, REGISTRY, flags_for
+from .effects import PAPER_EFFECTS, REGISTRY, flags_for
 from .integrators import INTEGRATORS
 from .mesh.build import HEX_SIDE
 from . import parameters as P
@@ -123,9 +123,7 @@ class Scene:
 
     @property
     def flags(self) -> int:
-        threaded = PARALLEL if self.threads > 1 else 0
-        return (flags_for(self.effects) | threaded
-                | (INTEGRATORS.index(self.integrator) << P.INTEGRATOR_SHIFT))
+        return flags_for(self.effects) | (INTEGRATORS.index(self.integrator) << P.INTEGRATOR_SHIFT)
 
     def has(self, effect: str) -> bool:
         return effect in self.effects
@@ -141,7 +139,6 @@ class Scene:
         params[P.L_NEW] = self.l_new
         params[P.MAX_EDGE] = 0.5 * float(np.min(box))
         params[P.TOLERANCE] = self.tolerance
-        params[P.CHUNKS] = 2 * self.threads  # two per thread: slack if a core is busy
         return params
 
     def replace(self, **changes) -> "Scene":

@@ -114,6 +114,8 @@ class Simulation:
         self._work = allocate_work(nv, nj, nc)
         self._params = scene.kernel_params(tissue.box)
         self._flags = scene.flags
+        # the threaded passes cut each loop into two pieces per thread; None: the serial ones
+        self._chunks = None if scene.threads == 1 else np.int64(2 * scene.threads)
         self._events = []  # drained chunks of the T1 log
         from .geometry import build_cell_table
 
@@ -193,7 +195,8 @@ class Simulation:
             numba.set_num_threads(min(self.scene.threads, numba.config.NUMBA_NUM_THREADS))
             while left > 0:
                 status, done = advance(self._tissue, self._geom, self._work, self._params,
-                                       self._flags, min(left, self.chunk_steps), t_end)
+                                       self._flags, min(left, self.chunk_steps), t_end,
+                                       self._chunks)
                 self._drain_events()
                 left -= done
                 if bar is not None:
@@ -317,13 +320,14 @@ class Simulation:
 
     def forces(self) -> np.ndarray:
         """(nv, 2) total force on each vertex (= velocity) at the current state and tensions."""
-        status = state_rates(self._tissue, self._geom, self._work, self._params, self._flags)
+        status = state_rates(self._tissue, self._geom, self._work, self._params, self._flags,
+                             self._chunks)
         if status != P.OK:
             raise self._instability(status)
         return self._work.force.copy()
 
     def tension_rates(self) -> np.ndarray:
-        state_rates(self._tissue, self._geom, self._work, self._params, self._flags)
+        state_rates(self._tissue, self._geom, self._work, self._params, self._flags, self._chunks)
         return self._work.tension_rate.copy()
 
     def energy(self) -> Energy:

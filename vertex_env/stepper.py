@@ -20,7 +20,7 @@ from vertex_env._jit import kernel
 
 from . import t1
 from . import parallel
-from .effects import N_CALL_COUNTERS, NEED_SHAPE, PARALLEL, SHAPE_TENSION, T1
+from .effects import N_CALL_COUNTERS, NEED_SHAPE, SHAPE_TENSION, T1
 from .effects.compose import evaluate_rates, geometry
 from .geometry import rebuild_cell_row, refresh_after_events, refresh_fan_rows
 from .integrators import (ADAPTIVE, EULER, MAX_STAGES, NEEDS_WRAP, adaptive_update, euler_update,
@@ -54,11 +54,11 @@ def allocate_work(nv: int, nj: int, nc: int) -> Work:
 
 
 @kernel
-def validate(tissue, geom, work, params, flags):
+def validate(tissue, geom, work, params, flags, chunks):
     """Geometry of the current positions; non-OK status if the state is broken."""
-    status = geometry(tissue, tissue.pos, geom, work, params, flags)
+    status = geometry(tissue, tissue.pos, geom, work, params, flags, chunks)
     if status == OK and (flags & SHAPE_TENSION):
-        if (flags & PARALLEL) and parallel.count_non_finite(tissue.tension) == 0:
+        if chunks is not None and parallel.count_non_finite(tissue.tension) == 0:
             return status
         j = first_non_finite(tissue.tension)
         if j >= 0:
@@ -98,9 +98,12 @@ def rollback(tissue, work):
 
 
 @kernel
-def advance(tissue, geom, work, params, flags, nsteps, t_end):
+def advance(tissue, geom, work, params, flags, nsteps, t_end, chunks):
     """Run up to ``nsteps`` steps, stopping at time ``t_end`` (adaptive scheme; fixed-step
-    schemes take whole steps and ignore it). Returns (status, steps committed)."""
+    schemes take whole steps and ignore it). Returns (status, steps committed).
+
+    ``chunks``: None for the serial passes, or the number of pieces the threaded passes cut
+    each loop into (``Scene.threads`` > 1; ``parallel``). Same results either way."""
     scheme = (flags >> INTEGRATOR_SHIFT) & 15
     log_limit = tissue.events.shape[0] - tissue.pos.shape[0] - 1
     done = 0
@@ -108,7 +111,7 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end):
     for s in range(nsteps):
         if scheme == ADAPTIVE and tissue.clock[0] >= t_end - 1e-12 * max(1.0, abs(t_end)):
             break
-        status = validate(tissue, geom, work, params, flags)
+        status = validate(tissue, geom, work, params, flags, chunks)
         if status != OK:
             if s > 0:
                 rollback(tissue, work)
@@ -118,7 +121,7 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end):
             wrap_vertices(tissue)
         if flags & T1:
             first_event = tissue.counters[COUNTER_EVENTS]
-            changes = t1.apply(tissue, geom, work, params, tissue.pos, (flags & PARALLEL) != 0)
+            changes = t1.apply(tissue, geom, work, params, tissue.pos, chunks)
             if changes < 0:
                 return BAD_TOPOLOGY, s
             if changes > 0:
@@ -132,18 +135,18 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end):
                     return status, s
         if scheme == EULER:
             evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.force,
-                           work.tension_rate)
-            if flags & PARALLEL:
-                euler_update_threaded(tissue, work, params)
+                           work.tension_rate, chunks)
+            if chunks is not None:
+                euler_update_threaded(tissue, work, params, chunks)
             else:
                 euler_update(tissue, work, params)
         else:
             evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.k_pos[0],
-                           work.k_tension[0])
+                           work.k_tension[0], chunks)
             if scheme == ADAPTIVE:
-                status = adaptive_update(tissue, geom, work, params, flags, t_end)
+                status = adaptive_update(tissue, geom, work, params, flags, t_end, chunks)
             else:
-                status = fixed_rk_update(tissue, geom, work, params, flags, scheme)
+                status = fixed_rk_update(tissue, geom, work, params, flags, scheme, chunks)
             if status != OK:
                 return status, s
         done = s + 1
@@ -151,7 +154,7 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end):
             stopped = LOG_FULL
             break
     if done > 0:
-        status = validate(tissue, geom, work, params, flags)
+        status = validate(tissue, geom, work, params, flags, chunks)
         if status != OK:
             rollback(tissue, work)
             return status, done - 1
@@ -159,11 +162,11 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end):
 
 
 @kernel
-def state_rates(tissue, geom, work, params, flags):
+def state_rates(tissue, geom, work, params, flags, chunks):
     """Forces and tension rates at the current state, without changing it (for the API)."""
-    status = geometry(tissue, tissue.pos, geom, work, params, flags)
+    status = geometry(tissue, tissue.pos, geom, work, params, flags, chunks)
     if status != OK:
         return status
     evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.force,
-                   work.tension_rate)
+                   work.tension_rate, chunks)
     return OK

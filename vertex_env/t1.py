@@ -278,9 +278,9 @@ def scan_candidates(alive, lengths, prev_length, l0, cand):
 
 
 @kernel
-def apply(tissue, geom, work, params, pos, threaded):
+def apply(tissue, geom, work, params, pos, chunks):
     """One T1 phase at the current time; returns the number of topology changes, or -1.
-    ``threaded``: scan for candidates on threads (``parallel.scan_chunks``, same list)."""
+    ``chunks`` not None: scan for candidates on threads (``parallel.scan_chunks``, same list)."""
     t = tissue.clock[0]
     step = tissue.counters[COUNTER_STEP]
     touched = work.touched
@@ -310,10 +310,10 @@ def apply(tissue, geom, work, params, pos, threaded):
     # 2. candidates: short and shrinking; every live junction remembers its length
     work.calls[CALL_T1_SCAN] += 1
     l0 = params[L0]
-    if threaded:
+    if chunks is not None:
         n = parallel.scan_chunks(tissue.junction_alive, geom.length, tissue.prev_length, l0,
                                  work.chunk_candidates, work.chunk_counts, work.candidates,
-                                 parallel.n_chunks(tissue.junction_alive.shape[0], params))
+                                 parallel.n_chunks(tissue.junction_alive.shape[0], chunks))
     else:
         n = scan_candidates(tissue.junction_alive, geom.length, tissue.prev_length, l0,
                             work.candidates)

@@ -14,7 +14,6 @@ PERIMETER = 2
 SHAPE_TENSION = 4
 T1 = 8
 NEED_SHAPE = 1 << 8  # derived: some effect needs directors in the geometry pass
-PARALLEL = 1 << 9  # numerics, not physics: passes over one tissue on threads (Scene.threads)
 
 
 @dataclass(frozen=True)

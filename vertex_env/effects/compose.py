@@ -9,18 +9,20 @@ from vertex_env._jit import inline_kernel, kernel
 
 from ..parameters import MAX_EDGE
 from ..geometry import compute_geometry
-from . import (AREA, PARALLEL, CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSION, NEED_SHAPE,
+from . import (AREA, CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSION, NEED_SHAPE,
                PERIMETER, SHAPE_TENSION, area, perimeter, shape_tension)
 
 
 @kernel
-def geometry(tissue, pos, geom, work, params, flags):
-    """The geometry pass with directors only when an enabled effect needs them."""
+def geometry(tissue, pos, geom, work, params, flags, chunks):
+    """The geometry pass with directors only when an enabled effect needs them; on threads
+    when ``chunks`` is a number (see ``parallel``), serial when it is None. Numba compiles a
+    None-typed argument's branch away: serial scenes never compile the threaded passes."""
     with_shape = (flags & NEED_SHAPE) != 0
     if with_shape:
         work.calls[CALL_DIRECTORS] += 1
-    if flags & PARALLEL:
-        return parallel.compute_geometry(tissue, pos, geom, params, with_shape)
+    if chunks is not None:
+        return parallel.compute_geometry(tissue, pos, geom, params[MAX_EDGE], with_shape, chunks)
     return compute_geometry(tissue, pos, geom, params[MAX_EDGE], with_shape)
 
 
@@ -120,7 +122,7 @@ def junction_pushes(alive, he_cell, edge, length, terms, tension, use_tension, i
 
 
 @kernel
-def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate):
+def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate, chunks):
     """Vertex velocities (``force``, overdamped) and d gamma/dt from the geometry in ``geom``.
 
     Every term of this model acts through junctions: a cell term reports (de/da, de/dp) per
@@ -133,8 +135,9 @@ def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_ra
         work.calls[CALL_PERIMETER] += 1
     if use_tension:
         work.calls[CALL_SHAPE_TENSION] += 1
-    if flags & PARALLEL:
-        parallel.evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate)
+    if chunks is not None:
+        parallel.evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate,
+                                chunks)
         return
     cell_terms(tissue, geom, work, params, flags, 0, tissue.cell_he.shape[0])
     inv_tau = shape_tension.rate_constant(params) if use_tension else 0.0
