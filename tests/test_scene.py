@@ -22,7 +22,7 @@ def test_defaults_are_the_papers():
     ("l0", math.nan), ("hold", math.nan), ("l_new", math.nan), ("perturbation", math.nan),
     ("zeta", math.inf), ("p0", "3.6"), ("tau", 0.0), ("l0", -1.0), ("l_new", 0.0),
     ("hold", -0.01), ("k_p", -0.1), ("perturbation", 1.0), ("perturbation", -0.1),
-    ("integrator", "rk5"), ("dtype", "float32"),
+    ("integrator", "rk5"), ("dtype", "float32"), ("threads", 0), ("threads", 1.5),
 ])
 def test_bad_field_is_named(field, value):
     with pytest.raises(SceneError) as info:

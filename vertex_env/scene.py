@@ -109,6 +109,10 @@ class Scene:
                              "keeps cells from collapsing")
         if self.integrator not in INTEGRATORS:
             raise SceneError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
+        if self.dtype == "float32":
+            raise SceneError("dtype='float32' is not offered: in this core it measured slower "
+                             "than float64 (0.7x on the junction pass) with ~1e-5 length "
+                             "errors; see 'Precision' in the README")
         if self.dtype not in DTYPES:
             raise SceneError(f"dtype must be one of {DTYPES}, got {self.dtype!r}")
 
