@@ -22,7 +22,7 @@ from .effects import SHAPE_TENSION, shape_tension
 from .effects.compose import cell_terms, junction_pushes
 from .geometry import cell_geometry, cells_geometry, junction_block, junction_geometry
 from .parameters import OK
-from .t1 import scan_candidates
+from .t1 import insert_by_length, scan_candidates
 
 parallel_kernel = njit(cache=True, parallel=True, error_model="numpy")
 MAX_CHUNKS = 256  # size of Work.chunk_counts
@@ -161,13 +161,7 @@ def scan_chunks(alive, lengths, prev_length, l0, lists, counts, cand, chunks):
     for k in range(chunks):
         lo, hi = chunk_bounds(n_all, k, chunks)
         for i in range(counts[k]):
-            j = lo + lists[lo + i]
-            length = lengths[j]
-            m = total
-            while m > 0 and lengths[cand[m - 1]] > length:
-                cand[m] = cand[m - 1]
-                m -= 1
-            cand[m] = j
+            insert_by_length(cand, total, lo + lists[lo + i], lengths)
             total += 1
     return total
 

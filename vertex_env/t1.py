@@ -267,14 +267,22 @@ def scan_candidates(alive, lengths, prev_length, l0, cand):
             continue
         length = lengths[j]
         if length < l0 and length < prev_length[j]:
-            k = n
-            while k > 0 and lengths[cand[k - 1]] > length:
-                cand[k] = cand[k - 1]
-                k -= 1
-            cand[k] = j
+            insert_by_length(cand, n, j, lengths)
             n += 1
         prev_length[j] = length
     return n
+
+
+@kernel
+def insert_by_length(cand, n, j, lengths):
+    """Insert junction j into ``cand[:n]``, kept sorted by length; stable (an equal length goes
+    after the ones already there, so ties stay in index order when inserted in index order)."""
+    length = lengths[j]
+    k = n
+    while k > 0 and lengths[cand[k - 1]] > length:
+        cand[k] = cand[k - 1]
+        k -= 1
+    cand[k] = j
 
 
 @kernel
