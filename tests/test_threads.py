@@ -26,6 +26,8 @@ def _same(a, b):
     dict(nx=8, ny=8, p0=3.9, zeta=0.0, seed=1, effects=("area", "perimeter", "t1")),  # passive
     dict(nx=8, ny=8, zeta=-0.3, seed=2, effects=("area", "perimeter", "shape_tension")),  # no T1
     dict(nx=8, ny=8, p0=3.6, zeta=-0.3, seed=4, integrator="heun"),
+    dict(nx=6, ny=6, p0=3.6, zeta=-0.3, seed=6, integrator="rk4"),
+    dict(nx=6, ny=6, p0=3.6, zeta=-0.3, seed=7, integrator="adaptive", dt=0.05, tolerance=1e-5),
 ])
 def test_threaded_run_is_bit_identical(scene):
     serial, threaded = _pair(**scene)
