@@ -60,18 +60,21 @@ def test_bench_prints_a_table(tmp_path, capsys):
     csv_path = tmp_path / "bench.csv"
     code = cli.main(["bench", "--sizes", "8,16", "--repeats", "2", "--seconds", "0.2",
                      "--warmup", "20", "--csv", str(csv_path), "--thread-sizes", "8",
-                     "--batch", "1,3", "--batch-size", "6", "--interval", "0.2"])
+                     "--batch", "1,3", "--batch-size", "6", "--interval", "0.2",
+                     "--vector", "2"])
     assert code == 0
     table = capsys.readouterr().out
     assert "| full | 8x8 | 64 | 2 |" in table  # the threads table
     assert "| 6x6 | 3 | 0.2 |" in table  # the batch table
+    assert "| vertex_env/Nematic-v0 | 6x6 | 2 |" in table  # the vector-env table
     assert "steps/s (wall)" in table and "steps/s (cpu)" in table and "ns/cell/step" in table
     sizes_table = table.split("\n\n")[0]
     assert sizes_table.count("passive") == 2 and sizes_table.count("full") == 2
     lines = csv_path.read_text().strip().splitlines()
     assert len(lines) == 5 and lines[0].startswith("scene,nx,ny")
     assert cli.main(["bench", "--sizes", "8", "--repeats", "1", "--seconds", "0.1", "--warmup",
-                     "10", "--scenes", "full", "--markdown", "--threads", "", "--batch", ""]) == 0
+                     "10", "--scenes", "full", "--markdown", "--threads", "", "--batch", "",
+                     "--vector", ""]) == 0
     assert capsys.readouterr().out.startswith("| scene | size")
 
 

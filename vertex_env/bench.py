@@ -245,3 +245,56 @@ def format_batch(rows) -> str:
     lines += [f"| {r.nx}x{r.nx} | {r.replicas} | {r.interval:g} | {r.loop_env_steps_per_s:,.1f} | "
               f"{r.batch_env_steps_per_s:,.1f} | {r.ratio:.2f} |" for r in rows]
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- vector envs
+@dataclass
+class VectorRow:
+    env_id: str
+    nx: int
+    envs: int
+    sync_env_steps_per_s: float  # gymnasium.vector.SyncVectorEnv: each env advances its tissue
+    batched_env_steps_per_s: float  # vertex_env.envs.BatchedVectorEnv: tissues in one call
+    ratio: float
+
+
+def bench_vector_env(envs=(1, 8, 64), nx=16, env_id="vertex_env/Nematic-v0", steps=3, repeats=3,
+                     progress=None, **env_kwargs):
+    """Env steps per second (B envs x vector steps / s) of a real vector env, Gymnasium's
+    ``SyncVectorEnv`` against ``BatchedVectorEnv`` on the same envs, seeds and actions
+    (observations, rewards and infos included)."""
+    import gymnasium as gym
+    import numpy as np
+    from gymnasium.vector import SyncVectorEnv
+
+    from . import envs as _envs  # noqa: F401  (registers the ids)
+    from .envs.vector import BatchedVectorEnv
+
+    rows = []
+    for b in envs:
+        fns = [lambda: gym.make(env_id, nx=int(nx), ny=int(nx), **env_kwargs) for _ in range(b)]
+        rates = []
+        for cls in (SyncVectorEnv, BatchedVectorEnv):
+            vec = cls(fns)
+            vec.reset(seed=0)
+            actions = np.zeros(vec.action_space.shape, np.float32)
+            vec.step(actions)  # warm: compiled kernels, the batch built
+            times = []
+            for _ in range(max(repeats, 1)):
+                times.append(_wall(lambda: [vec.step(actions) for _ in range(steps)]))
+            rates.append(b * steps / statistics.median(times))
+            vec.close()
+        row = VectorRow(env_id=env_id, nx=int(nx), envs=int(b), sync_env_steps_per_s=rates[0],
+                        batched_env_steps_per_s=rates[1], ratio=rates[1] / rates[0])
+        rows.append(row)
+        if progress is not None:
+            progress(row)
+    return rows
+
+
+def format_vector(rows) -> str:
+    lines = ["| env | size | envs B | env steps/s, SyncVectorEnv | env steps/s, BatchedVectorEnv "
+             "| ratio |", "|---|---|---:|---:|---:|---:|"]
+    lines += [f"| {r.env_id} | {r.nx}x{r.nx} | {r.envs} | {r.sync_env_steps_per_s:,.1f} | "
+              f"{r.batched_env_steps_per_s:,.1f} | {r.ratio:.2f} |" for r in rows]
+    return "\n".join(lines)

@@ -281,6 +281,17 @@ def cmd_bench(args) -> int:
                                                            flush=True))
         print()
         print(bench.format_batch(brows))
+    if args.vector:
+        print(f"vertex-env bench: vector envs of {args.vector} Nematic-v0 envs of {args.batch_size}x"
+              f"{args.batch_size}, SyncVectorEnv against BatchedVectorEnv", file=sys.stderr,
+              flush=True)
+        vrows = bench.bench_vector_env(envs=args.vector, nx=args.batch_size,
+                                       observe_defects=False,
+                                       progress=lambda r: print(f"  B = {r.envs}: ratio "
+                                                                f"{r.ratio:.2f}", file=sys.stderr,
+                                                                flush=True))
+        print()
+        print(bench.format_vector(vrows))
     return 0
 
 
@@ -348,7 +359,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--batch", type=_counts, default=[1, 8, 64],
                        help="replica counts for the batch table (default 1,8,64; '' for none)")
     bench.add_argument("--batch-size", type=int, default=16,
-                       help="tissue size of the batch table (default 16: 16x16)")
+                       help="tissue size of the batch and vector-env tables (default 16: 16x16)")
+    bench.add_argument("--vector", type=_counts, default=[1, 8, 64],
+                       help="env counts for the vector-env table (default 1,8,64; '' for none)")
     bench.add_argument("--interval", type=float, default=1.0,
                        help="simulated time per env step in the batch table (default 1.0)")
     bench.set_defaults(func=cmd_bench)

@@ -13,12 +13,14 @@ id                              task
 Without importing the package first: ``gymnasium.make("vertex_env:vertex_env/Nematic-v0")``.
 The class docstrings (``NematicEnv``, ``DefectPlacementEnv``) are the documentation: spaces,
 rewards, termination, options. Modules: ``base`` (episode loop, spaces, failures), ``nematic``,
-``defect_placement`` (tasks), ``config`` (options and their checks), ``render`` (frames).
+``defect_placement`` (tasks), ``config`` (options and their checks), ``render`` (frames),
+``vector`` (a vector env whose tissues advance in one compiled call).
 """
 from .config import ConfigError
 from .base import VertexEnv
 from .defect_placement import DefectPlacementEnv
 from .nematic import NematicEnv
+from .vector import BatchedVectorEnv, batched_vector_env
 
 ENV_IDS = {
     "vertex_env/Nematic-v0": ("vertex_env.envs.nematic:NematicEnv", {}),
@@ -39,4 +41,4 @@ def register_envs() -> list:
 
 
 __all__ = ["NematicEnv", "DefectPlacementEnv", "VertexEnv", "ConfigError", "register_envs",
-           "ENV_IDS"]
+           "ENV_IDS", "BatchedVectorEnv", "batched_vector_env"]

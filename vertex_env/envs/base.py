@@ -99,6 +99,7 @@ class VertexEnv(gym.Env):
         self._scene = build_scene(cfg)
         self._build_spaces(cfg)
         self.sim: Simulation | None = None
+        self._advanced = None  # (failure or None,) of a tissue a vector env advanced in a batch
         self._renderer = None  # render.TissueRenderer, built on the first render()
         self._failure = None
         self._episode = -1
@@ -254,6 +255,7 @@ class VertexEnv(gym.Env):
         self._episode += 1
         self._step_count = 0
         self._failure = None
+        self._advanced = None
         self._t1_start = len(self.sim.t1_events)
         self._t1_last = self._t1_start
         self._last_defects = None
@@ -273,11 +275,7 @@ class VertexEnv(gym.Env):
         action = self._check_action(action)
         zeta = self._cell_zeta(action)
         self.sim.set_zeta(zeta)
-        failure = None
-        try:
-            self.sim.step(self._n_interval)
-        except NumericalInstabilityError as exc:
-            failure = exc
+        failure = self._simulate()
         self._step_count += 1
         m = self._measure()
         if failure is None:
@@ -306,6 +304,19 @@ class VertexEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, terminated, truncated, info
+
+    def _simulate(self):
+        """One control interval of the tissue; returns the failure, or None. When a vector env
+        has already advanced this tissue in a batch (``vector.BatchedVectorEnv``), its outcome
+        waits in ``_advanced`` and is taken instead."""
+        if self._advanced is not None:
+            outcome, self._advanced = self._advanced, None
+            return outcome[0]
+        try:
+            self.sim.step(self._n_interval)
+        except NumericalInstabilityError as exc:
+            return exc
+        return None
 
     # ================================================================== measuring
     @property
