@@ -133,7 +133,7 @@ def junction_block(alive, he_origin, he_shift, box, pos, edge, length, max_edge)
     return first
 
 
-@kernel
+@inline_kernel
 def junction_geometry(tissue, pos, geom, max_edge):
     """Edge vectors and lengths; returns BAD_EDGE at the first non-finite or over-long edge."""
     first = junction_block(tissue.junction_alive, tissue.he_origin, tissue.he_shift, tissue.box,
@@ -212,7 +212,7 @@ def cells_geometry(tissue, pos, geom, with_shape, cells, count):
     return status
 
 
-@kernel
+@inline_kernel
 def cell_geometry(tissue, pos, geom, with_shape):
     """Areas and perimeters of every cell; with ``with_shape`` also centres, gyration tensors,
     directors and elongation (the step loop of a passive scene needs none of these)."""
@@ -302,7 +302,7 @@ def refresh_after_events(tissue, pos, geom, first_event, max_edge, with_shape):
     return OK
 
 
-@kernel
+@inline_kernel
 def compute_geometry(tissue, pos, geom, max_edge, with_shape):
     """Both passes; the first failure is recorded in ``geom.diag`` and returned."""
     geom.diag[0] = OK

@@ -11,7 +11,7 @@ they know nothing of the model. Topology events (wrap, T1) happen between steps,
 """
 import numpy as np
 
-from vertex_env._jit import kernel
+from vertex_env._jit import inline_kernel, kernel
 
 from . import parallel
 from .effects.compose import evaluate_rates, geometry
@@ -34,7 +34,7 @@ BS3_A = np.array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.75, 0, 0], [2 / 9, 1 / 3, 
 BS3_E = np.array([2 / 9 - 7 / 24, 1 / 3 - 1 / 4, 4 / 9 - 1 / 3, -1 / 8])
 
 
-@kernel
+@inline_kernel
 def euler_update(tissue, work, params):
     """r += dt F, gamma += dt rate, keeping the old state for roll-back."""
     dt = params[DT]
@@ -44,7 +44,7 @@ def euler_update(tissue, work, params):
     finish_euler(tissue, work, dt, outside)
 
 
-@kernel
+@inline_kernel
 def finish_euler(tissue, work, dt, outside):
     work.saved[0] = tissue.clock[0]
     work.saved[1] = tissue.counters[COUNTER_STEP]

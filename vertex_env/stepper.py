@@ -16,7 +16,7 @@ bit-identical, and so is save/load in between.
 from collections import namedtuple
 
 import numpy as np
-from vertex_env._jit import kernel
+from vertex_env._jit import inline_kernel, kernel
 
 from . import t1
 from . import parallel
@@ -53,7 +53,7 @@ def allocate_work(nv: int, nj: int, nc: int) -> Work:
     )
 
 
-@kernel
+@inline_kernel
 def validate(tissue, geom, work, params, flags, chunks):
     """Geometry of the current positions; non-OK status if the state is broken."""
     status = geometry(tissue, tissue.pos, geom, work, params, flags, chunks)

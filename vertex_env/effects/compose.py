@@ -13,7 +13,7 @@ from . import (AREA, CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSI
                PERIMETER, SHAPE_TENSION, area, perimeter, shape_tension)
 
 
-@kernel
+@inline_kernel
 def geometry(tissue, pos, geom, work, params, flags, chunks):
     """The geometry pass with directors only when an enabled effect needs them; on threads
     when ``chunks`` is a number (see ``parallel``), serial when it is None. Numba compiles a
@@ -121,7 +121,7 @@ def junction_pushes(alive, he_cell, edge, length, terms, tension, use_tension, i
         tension_rate[j] = rate
 
 
-@kernel
+@inline_kernel
 def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate, chunks):
     """Vertex velocities (``force``, overdamped) and d gamma/dt from the geometry in ``geom``.
 
