@@ -136,12 +136,18 @@ def format_table(rows, clock="wall") -> str:
     return "\n".join(lines)
 
 
-def format_markdown(rows, clock="wall") -> str:
-    header, body = _cells(rows, clock)
+def markdown_table(header, body, text_columns=2) -> str:
+    """A Markdown table; the first ``text_columns`` columns left-aligned, the numbers right."""
     lines = ["| " + " | ".join(header) + " |",
-             "|" + "|".join("---" if i < 2 else "---:" for i in range(len(header))) + "|"]
+             "|" + "|".join("---" if i < text_columns else "---:" for i in range(len(header)))
+             + "|"]
     lines += ["| " + " | ".join(line) + " |" for line in body]
     return "\n".join(lines)
+
+
+def format_markdown(rows, clock="wall") -> str:
+    header, body = _cells(rows, clock)
+    return markdown_table(header, body)
 
 
 def format_csv(rows) -> str:
@@ -185,11 +191,10 @@ def bench_threads(sizes=(64, 128), threads=(1, 2), scene="full", repeats=5, seco
 
 
 def format_threads(rows) -> str:
-    lines = ["| scene | size | cells | threads | steps/s (wall) | speed-up |",
-             "|---|---|---:|---:|---:|---:|"]
-    lines += [f"| {r.scene} | {r.nx}x{r.nx} | {r.cells} | {r.threads} | "
-              f"{r.wall_steps_per_s:,.0f} | {r.speedup:.2f} |" for r in rows]
-    return "\n".join(lines)
+    return markdown_table(
+        ["scene", "size", "cells", "threads", "steps/s (wall)", "speed-up"],
+        [[r.scene, f"{r.nx}x{r.nx}", str(r.cells), str(r.threads), f"{r.wall_steps_per_s:,.0f}",
+          f"{r.speedup:.2f}"] for r in rows])
 
 
 # --------------------------------------------------------------------------- batches
@@ -240,11 +245,11 @@ def _wall(fn):
 
 
 def format_batch(rows) -> str:
-    lines = ["| size | replicas B | interval | env steps/s, Python loop | env steps/s, batch | "
-             "ratio |", "|---|---:|---:|---:|---:|---:|"]
-    lines += [f"| {r.nx}x{r.nx} | {r.replicas} | {r.interval:g} | {r.loop_env_steps_per_s:,.1f} | "
-              f"{r.batch_env_steps_per_s:,.1f} | {r.ratio:.2f} |" for r in rows]
-    return "\n".join(lines)
+    return markdown_table(
+        ["size", "replicas B", "interval", "env steps/s, Python loop", "env steps/s, batch",
+         "ratio"],
+        [[f"{r.nx}x{r.nx}", str(r.replicas), f"{r.interval:g}", f"{r.loop_env_steps_per_s:,.1f}",
+          f"{r.batch_env_steps_per_s:,.1f}", f"{r.ratio:.2f}"] for r in rows], text_columns=1)
 
 
 # --------------------------------------------------------------------------- vector envs
@@ -293,8 +298,8 @@ def bench_vector_env(envs=(1, 8, 64), nx=16, env_id="vertex_env/Nematic-v0", ste
 
 
 def format_vector(rows) -> str:
-    lines = ["| env | size | envs B | env steps/s, SyncVectorEnv | env steps/s, BatchedVectorEnv "
-             "| ratio |", "|---|---|---:|---:|---:|---:|"]
-    lines += [f"| {r.env_id} | {r.nx}x{r.nx} | {r.envs} | {r.sync_env_steps_per_s:,.1f} | "
-              f"{r.batched_env_steps_per_s:,.1f} | {r.ratio:.2f} |" for r in rows]
-    return "\n".join(lines)
+    return markdown_table(
+        ["env", "size", "envs B", "env steps/s, SyncVectorEnv", "env steps/s, BatchedVectorEnv",
+         "ratio"],
+        [[r.env_id, f"{r.nx}x{r.nx}", str(r.envs), f"{r.sync_env_steps_per_s:,.1f}",
+          f"{r.batched_env_steps_per_s:,.1f}", f"{r.ratio:.2f}"] for r in rows])
