@@ -36,6 +36,7 @@ def test_threaded_run_is_bit_identical(scene):
         threaded.run(5.0)
         _same(serial, threaded)
     threaded.check()
+    assert np.any(threaded._work.half_force != 0) and serial._work.half_force.size == 0
     if "t1" in serial.scene.effects and scene.get("p0") == 3.6:
         assert len(serial.t1_events) > 20  # the comparison went through T1s and holds
 

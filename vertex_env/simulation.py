@@ -111,7 +111,7 @@ class Simulation:
         self._tissue = tissue
         nv, nj, nc = len(tissue.pos), len(tissue.junction_alive), len(tissue.cell_he)
         self._geom = allocate_geometry(nv, nj, nc)
-        self._work = allocate_work(nv, nj, nc)
+        self._work = allocate_work(nv, nj, nc, threaded=scene.threads > 1)
         self._params = scene.kernel_params(tissue.box)
         self._flags = scene.flags
         # the threaded passes cut each loop into two pieces per thread; None: the serial ones

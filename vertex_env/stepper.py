@@ -41,15 +41,20 @@ each of its ends, which the threaded passes gather per vertex, and the per-chunk
 lists of the threaded scan."""
 
 
-def allocate_work(nv: int, nj: int, nc: int) -> Work:
+def allocate_work(nv: int, nj: int, nc: int, threaded: bool = False) -> Work:
+    """Scratch for a tissue of nv vertices, nj junctions, nc cells. The buffers only the threaded
+    passes use (``half_force``, the per-chunk candidate lists) are empty unless ``threaded``:
+    the same array types, so no second compiled specialisation, and no memory for serial runs."""
+    t = 1 if threaded else 0
     return Work(
-        force=np.zeros((nv, 2)), half_force=np.zeros((2 * nj, 2)), tension_rate=np.zeros(nj), cell_terms=np.zeros((nc, 4)),
-        pos_prev=np.zeros((nv, 2)),
-        tension_prev=np.zeros(nj), saved=np.zeros(2), status=np.ones(1, np.int64), candidates=np.zeros(nj, np.int64), touched=np.full(nv, -1, np.int64),
-        calls=np.zeros(N_CALL_COUNTERS, np.int64), stage_pos=np.zeros((nv, 2)),
-        stage_tension=np.zeros(nj), k_pos=np.zeros((MAX_STAGES, nv, 2)),
-        k_tension=np.zeros((MAX_STAGES, nj)), chunk_candidates=np.zeros(nj, np.int64),
-        chunk_counts=np.zeros(parallel.MAX_CHUNKS, np.int64),
+        force=np.zeros((nv, 2)), half_force=np.zeros((2 * nj * t, 2)), tension_rate=np.zeros(nj),
+        cell_terms=np.zeros((nc, 4)), pos_prev=np.zeros((nv, 2)), tension_prev=np.zeros(nj),
+        saved=np.zeros(2), status=np.ones(1, np.int64), candidates=np.zeros(nj, np.int64),
+        touched=np.full(nv, -1, np.int64), calls=np.zeros(N_CALL_COUNTERS, np.int64),
+        stage_pos=np.zeros((nv, 2)), stage_tension=np.zeros(nj),
+        k_pos=np.zeros((MAX_STAGES, nv, 2)), k_tension=np.zeros((MAX_STAGES, nj)),
+        chunk_candidates=np.zeros(nj * t, np.int64),
+        chunk_counts=np.zeros(parallel.MAX_CHUNKS * t, np.int64),
     )
 
 

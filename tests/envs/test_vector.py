@@ -71,3 +71,15 @@ def test_bad_action_raises_before_any_tissue_moves():
     assert [e.unwrapped.sim.t for e in envs.envs] == before
     with pytest.raises(ValueError, match="num_envs"):
         batched_vector_env("vertex_env/Nematic-v0", 0)
+
+
+def test_action_wrappers_keep_the_env_out_of_the_batch():
+    def make():
+        return gym.wrappers.RescaleAction(gym.make("vertex_env/Nematic-v0", **KW), 0.0, 1.0)
+
+    sync = SyncVectorEnv([make, make])
+    batched = BatchedVectorEnv([make, make])
+    _same(sync.reset(seed=2), batched.reset(seed=2))
+    actions = np.full(sync.action_space.shape, 0.25, np.float32)
+    for _ in range(2):
+        _same(sync.step(actions), batched.step(actions))

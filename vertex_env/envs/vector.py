@@ -43,14 +43,14 @@ class BatchedVectorEnv(SyncVectorEnv):
             if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset_envs[i]:
                 continue  # SyncVectorEnv resets it in this call instead of stepping it
             u = env.unwrapped
-            if u.sim is None or u._failure is not None:
-                continue  # its own step() raises, as in SyncVectorEnv
-            u.sim.set_zeta(u._cell_zeta(u._check_action(actions[i])))  # bad actions raise here
-            ready.append(u)
+            if u.sim is None or u._failure is not None or _changes_actions(env):
+                continue  # it steps its own tissue in step() (or raises there, as in Sync)
+            ready.append((u, u._cell_zeta(u._check_action(actions[i]))))  # bad actions raise
         groups = {}
-        for u in ready:  # one batch per control interval length (the same for one id and config)
+        for u, zeta in ready:  # no tissue is touched before every action has been checked
+            u.sim.set_zeta(zeta)
             groups.setdefault(u._n_interval, []).append(u)
-        for n, group in groups.items():
+        for n, group in groups.items():  # one batch per control interval (one for one config)
             sims = [u.sim for u in group]
             if not self._batchable(sims):
                 continue  # each env advances its own tissue in step()
@@ -64,6 +64,16 @@ class BatchedVectorEnv(SyncVectorEnv):
     def _batchable(sims):
         flags = {s._flags for s in sims}
         return len(flags) == 1 and all(s.scene.integrator != "adaptive" for s in sims)
+
+
+def _changes_actions(env) -> bool:
+    """Whether a wrapper between the vector env and the task env transforms actions (then the
+    task env must compute its zeta from what the wrapper passes on, in its own step())."""
+    while isinstance(env, gym.Wrapper):
+        if isinstance(env, gym.ActionWrapper):
+            return True
+        env = env.env
+    return False
 
 
 def batched_vector_env(env_id: str, num_envs: int, vector_kwargs=None, **env_kwargs):
