@@ -378,9 +378,15 @@ class Simulation:
 
             raise TopologyError(self._status_message(status, "geometry"))
 
-    def copy(self) -> "Simulation":
+    def copy(self, scene: Scene | None = None) -> "Simulation":
+        """An independent simulation in exactly this state (positions, tensions, topology,
+        clock, T1 holds and history). With ``scene``, advanced from now on under that scene
+        instead (other integrator, dt, effects, parameters; same nx, ny)."""
+        if scene is not None and (scene.nx, scene.ny) != (self.scene.nx, self.scene.ny):
+            raise ValueError("copy(scene) keeps the tissue: nx, ny must not change")
         sim = Simulation.__new__(Simulation)
-        sim._attach(self.scene, copy_tissue(self._tissue), fresh=False)
+        sim._attach(self.scene if scene is None else scene, copy_tissue(self._tissue),
+                    fresh=False)
         sim._events = [e.copy() for e in self._events]
         sim._work.calls[:] = 0
         return sim

@@ -254,23 +254,6 @@ def test_defect_placement_reward_terms(monkeypatch):
     assert info["target_distance"] == pytest.approx(3.0)
 
 
-def test_defect_records_fallback_matches_table(monkeypatch):
-    """Without observables.defect_table the env converts the defects() records identically."""
-    import vertex_env.envs.base as base
-    import vertex_env.observables as observables
-
-    env = make("vertex_env/DefectPlacement-v0")
-    env.reset(seed=0)
-    env.step(np.zeros((4, 4), np.float32))
-    sim = env.unwrapped.sim
-    table = base.find_defects(sim)
-    monkeypatch.delattr(observables, "defect_table")
-    converted = base.find_defects(sim)
-    assert len(table) == len(converted) > 0
-    for name in base.TABLE_DTYPE.names:
-        assert np.array_equal(table[name], converted[name]), name
-
-
 def test_sync_vector_env():
     envs = gym.make_vec("vertex_env/Nematic-v0", num_envs=2, vectorization_mode="sync",
                         nx=8, ny=8, episode_steps=3)

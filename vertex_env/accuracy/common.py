@@ -20,21 +20,11 @@ EVALUATIONS = {"euler": 1, "heun": 2, "rk4": 4, "adaptive": 3}
 
 
 def with_scene(sim: Simulation, scene: Scene) -> Simulation:
-    """An independent simulation in exactly ``sim``'s state (positions, tensions, topology,
-    clock, T1 holds), advanced from now on under ``scene`` (other integrator, dt, effects).
-
-    The core has no public "same state, other numerics" call; this does what
-    ``Simulation.copy`` and ``Simulation.load`` do (attach a copied tissue without
-    re-initialising it), with another scene. ``tests/test_accuracy.py`` checks it stays
-    bit-identical to ``copy``.
-    """
-    from ..mesh.halfedge import copy_tissue
-
+    """An independent simulation in exactly ``sim``'s state, advanced from now on under
+    ``scene`` (other integrator, dt, effects): ``Simulation.copy(scene)``."""
     if scene.nx != sim.scene.nx or scene.ny != sim.scene.ny:
         raise ValueError("with_scene keeps the tissue: nx, ny must not change")
-    new = Simulation.__new__(Simulation)
-    new._attach(scene, copy_tissue(sim.tissue), fresh=False)
-    return new
+    return sim.copy(scene)
 
 
 def position_error(a: Simulation, b: Simulation) -> float:

@@ -129,7 +129,7 @@ def paper_window(n: int = 16, seed: int = 0, p0: float = 3.2, zeta: float = -0.1
     l0 = base.scene.l0
     base.run(t_start)
     best = None
-    for attempt in range(max_tries):
+    for _ in range(max_tries):
         start = with_scene(base, base.scene.replace(effects=NO_T1))
         stats = probe(start, duration, probe_dt)
         if best is None or stats[0] > best[1][0]:

@@ -32,17 +32,11 @@ TABLE_DTYPE = np.dtype([("charge", "f8"), ("x", "f8"), ("y", "f8"), ("kind", "i1
 
 
 def find_defects(sim) -> np.ndarray:
-    """The paper's defects of ``sim`` as a structured array with (at least) the fields of
-    ``TABLE_DTYPE``: ``observables.defect_table``, or the ``observables.defects`` records."""
+    """The paper's defects of ``sim`` as a structured array (``observables.defect_table``: the
+    fields of ``TABLE_DTYPE`` and more). One name here so tests can replace the finder."""
     from .. import observables
 
-    if hasattr(observables, "defect_table"):
-        return observables.defect_table(sim)
-    found = observables.defects(sim)
-    table = np.zeros(len(found), TABLE_DTYPE)
-    for k, r in enumerate(found):
-        table[k] = (r.charge, r.x, r.y, KIND_CODES[r.kind], r.alignment)
-    return table
+    return observables.defect_table(sim)
 
 
 def common_defaults() -> dict:
