@@ -7,6 +7,7 @@ tables are cached per connectivity, so each can be called every control step of 
 from .defects import (DEFECT_DTYPE, Defect, defect_table, defects, fine_charges, ring_charges,
                       total_charge)
 from .fields import director_angles
+from .flicker import undone_fraction, undone_mask
 from .msd import MSDRecorder
 from .order import nematic_order
 from .profiles import DefectProfiles, Profiles, defect_profiles
@@ -18,5 +19,5 @@ __all__ = [
     "nematic_order", "director_angles", "shape_index", "mean_shape_index", "elongation",
     "energy", "sides", "side_fractions", "t1_count", "t1_rate", "defects", "Defect", "defect_table", "DEFECT_DTYPE",
     "fine_charges", "ring_charges", "total_charge", "defect_profiles", "DefectProfiles",
-    "Profiles", "MSDRecorder", "tables_for",
+    "Profiles", "MSDRecorder", "tables_for", "undone_fraction", "undone_mask",
 ]
