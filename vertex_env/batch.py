@@ -42,7 +42,8 @@ class SimulationBatch:
         sims = list(simulations)
         if not sims:
             raise ValueError("a batch needs at least one simulation")
-        flags = {s._flags for s in sims}
+        states = [s.kernel_state for s in sims]
+        flags = {k.flags for k in states}
         if len(flags) != 1:
             raise ValueError("all simulations of a batch need the same effects and integrator")
         if any(s.scene.integrator == "adaptive" for s in sims):
@@ -50,11 +51,11 @@ class SimulationBatch:
         self.simulations = sims
         self._flags = flags.pop()
         self._tissues, self._geoms, self._works = List(), List(), List()
-        for s in sims:
-            self._tissues.append(s._tissue)
-            self._geoms.append(s._geom)
-            self._works.append(s._work)
-        self._params = np.stack([s._params for s in sims])
+        for k in states:
+            self._tissues.append(k.tissue)
+            self._geoms.append(k.geometry)
+            self._works.append(k.work)
+        self._params = np.stack([k.params for k in states])
         self._active = np.ones(len(sims), np.int64)
         self._out = np.zeros((len(sims), 2), np.int64)
         self.errors = {}
@@ -90,21 +91,18 @@ class SimulationBatch:
             for b, sim in enumerate(self.simulations):
                 if not self._active[b]:
                     continue
-                sim._drain_events()
                 code, done = int(self._out[b, 0]), int(self._out[b, 1])
+                error = sim.kernel_returned(code)
                 left[b] -= done
-                if code not in (P.OK, P.LOG_FULL):
+                if error is not None:
                     status[b] = code
-                    self.errors[b] = sim._instability(code)
+                    self.errors[b] = error
                     left[b] = 0
         self._active[:] = np.array([b not in self.errors for b in range(len(self))], np.int64)
         return status
 
     def run(self, duration: float) -> np.ndarray:
-        dt = self.simulations[0].scene.dt
-        if any(s.scene.dt != dt for s in self.simulations):
+        scene = self.simulations[0].scene
+        if any(s.scene.dt != scene.dt for s in self.simulations):
             raise ValueError("run() needs one dt across the batch; use step()")
-        steps = int(round(float(duration) / dt))
-        if abs(steps * dt - duration) > 1e-9 * max(1.0, duration):
-            raise ValueError(f"duration {duration} is not a whole number of steps of dt = {dt}")
-        return self.step(steps)
+        return self.step(scene.steps_in(duration))

@@ -218,16 +218,17 @@ def bench_batch(replicas=(1, 8, 64), nx=16, interval=1.0, repeats=3, scene="full
     rows = []
     for b in replicas:
         sc = Scene(nx=int(nx), ny=int(nx), **SCENES[scene])
-        sims = [Simulation(sc.replace(seed=sc.seed + i)).run(interval) for i in range(b)]
+        steps = sc.steps_in(interval)
+        sims = [Simulation(sc.replace(seed=sc.seed + i)).step(steps) for i in range(b)]
         batch = SimulationBatch.from_scene(sc, b)  # the same seeds, separate tissues
-        batch.run(interval)
+        batch.step(steps)
 
         def loop():
             for sim in sims:
-                sim.run(interval)
+                sim.step(steps)
 
         loop_s = statistics.median(_wall(loop) for _ in range(max(repeats, 1)))
-        batch_s = statistics.median(_wall(lambda: batch.run(interval))
+        batch_s = statistics.median(_wall(lambda: batch.step(steps))
                                     for _ in range(max(repeats, 1)))
         row = BatchRow(nx=sc.nx, replicas=int(b), interval=float(interval),
                        loop_env_steps_per_s=b / loop_s, batch_env_steps_per_s=b / batch_s,

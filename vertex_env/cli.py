@@ -98,10 +98,10 @@ def cmd_run(args) -> int:
         print(f"vertex-env run: {exc}", file=sys.stderr)
         return 2
     duration = float(preset["t"])
-    n_total = int(round(duration / scene.dt))  # nominal steps of dt (recording grid)
-    if duration < 0 or abs(n_total * scene.dt - duration) > 1e-9 * max(1.0, duration):
-        print(f"vertex-env run: --t {duration} is not a whole number of steps of dt = {scene.dt}",
-              file=sys.stderr)
+    try:
+        n_total = scene.steps_in(duration)  # nominal steps of dt (recording grid)
+    except ValueError as exc:
+        print(f"vertex-env run: --t: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

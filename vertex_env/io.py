@@ -1,15 +1,19 @@
 """Checkpoints: every array of a simulation in one ``.npz`` file, written atomically.
 
 A checkpoint holds a format tag and version, the scene as JSON, every ``Tissue`` array, the T1
-history and a SHA-256 of all of it. Loading checks all of these and raises ``CheckpointError``
-rather than return a half-loaded state. Arrays are stored as raw bytes, so a resumed run is
+history and a SHA-256 of all of it. Reading checks all of these and raises ``CheckpointError``
+rather than return a half-read state. Arrays are stored as raw bytes, so a resumed run is
 bit-identical to one that never stopped.
+
+This module knows scenes and tissues only (``Simulation.save`` / ``Simulation.load`` build on
+it), so it sits below ``simulation`` in the import graph.
 """
 from __future__ import annotations
 
 import hashlib
 import json
 import os
+from collections import namedtuple
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +23,11 @@ from .scene import Scene
 
 FORMAT = "vertex_env-checkpoint"
 VERSION = 1
+
+
+Checkpoint = namedtuple("Checkpoint", ["scene", "tissue", "events"])
+Checkpoint.__doc__ = """What a checkpoint holds: the ``Scene``, the ``Tissue`` arrays and the topology
+history (rows of ``mesh.halfedge.EVENT_COLUMNS``)."""
 
 
 class CheckpointError(ValueError):
@@ -36,13 +45,15 @@ def _digest(arrays: dict) -> str:
     return h.hexdigest()
 
 
-def save_checkpoint(sim, path) -> Path:
+def write_checkpoint(path, scene: Scene, tissue: Tissue, events) -> Path:
+    """Write a checkpoint atomically (a temporary file, fsync, rename); ``.npz`` is appended to
+    a path without that suffix. Returns the path written."""
     path = Path(path)
     if path.suffix != ".npz":
         path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
-    arrays = {f"tissue/{name}": getattr(sim._tissue, name) for name in TISSUE_FIELDS}
-    arrays["events"] = sim.topology_events
-    meta = {"format": FORMAT, "version": VERSION, "scene": sim.scene.to_dict()}
+    arrays = {f"tissue/{name}": getattr(tissue, name) for name in TISSUE_FIELDS}
+    arrays["events"] = events
+    meta = {"format": FORMAT, "version": VERSION, "scene": scene.to_dict()}
     arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
     arrays["checksum"] = np.frombuffer(_digest(arrays).encode(), dtype=np.uint8)
     tmp = path.with_name(path.name + ".tmp")
@@ -55,7 +66,9 @@ def save_checkpoint(sim, path) -> Path:
     return path
 
 
-def load_checkpoint(cls, path):
+def read_checkpoint(path) -> Checkpoint:
+    """The scene, tissue and history of a checkpoint; ``CheckpointError`` for anything but an
+    intact checkpoint of this format and version."""
     path = Path(path)
     if not path.exists():
         raise CheckpointError(f"{path}: no such checkpoint")
@@ -70,6 +83,8 @@ def load_checkpoint(cls, path):
         meta = json.loads(arrays["meta"].tobytes().decode())
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise CheckpointError(f"{path}: corrupted metadata") from exc
+    if not isinstance(meta, dict):
+        raise CheckpointError(f"{path}: corrupted metadata (not a JSON object)")
     if meta.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a vertex_env checkpoint (format {meta.get('format')!r})")
     if meta.get("version") != VERSION:
@@ -78,13 +93,10 @@ def load_checkpoint(cls, path):
     stored = arrays.pop("checksum").tobytes().decode(errors="replace")
     if _digest(arrays) != stored:
         raise CheckpointError(f"{path}: checksum mismatch: the file is corrupted")
-    missing = [n for n in TISSUE_FIELDS if f"tissue/{n}" not in arrays]
+    missing = [f"tissue/{n}" for n in TISSUE_FIELDS if f"tissue/{n}" not in arrays]
+    missing += [] if "events" in arrays else ["events"]
     if missing:
         raise CheckpointError(f"{path}: missing arrays {missing}")
     scene = Scene.from_dict(meta["scene"])
     tissue = Tissue(*(np.array(arrays[f"tissue/{n}"]) for n in TISSUE_FIELDS))
-    sim = cls.__new__(cls)
-    sim._attach(scene, tissue, fresh=False)
-    if len(arrays["events"]):
-        sim._events = [np.array(arrays["events"])]
-    return sim
+    return Checkpoint(scene, tissue, np.array(arrays["events"]))

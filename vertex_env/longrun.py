@@ -29,8 +29,10 @@ def run_resumable(scene: Scene, duration: float, checkpoint, every: float = 100.
             raise ValueError(f"{checkpoint} holds a run of another scene: {sim.scene}")
     else:
         sim = Simulation(scene)
-    steps_total = int(round(duration / scene.dt))
-    steps_chunk = max(1, int(round(every / scene.dt)))
+    steps_total = scene.steps_in(duration)
+    steps_chunk = scene.steps_in(every)
+    if steps_chunk < 1:
+        raise ValueError(f"every must be at least one step (dt = {scene.dt}), got {every}")
     bar = None
     if progress:
         from tqdm.auto import tqdm

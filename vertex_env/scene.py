@@ -129,8 +129,19 @@ class Scene:
     def flags(self) -> int:
         return flags_for(self.effects) | (INTEGRATORS.index(self.integrator) << P.INTEGRATOR_SHIFT)
 
-    def has(self, effect: str) -> bool:
-        return effect in self.effects
+    def steps_in(self, duration: float) -> int:
+        """The whole number of steps of ``dt`` in ``duration``: the one check behind every
+        fixed-step run (``Simulation.run``, batches, long runs, the command line). Raises
+        ``ValueError`` if ``duration`` is not a finite number >= 0 or not a whole number of
+        steps (to 1e-9 relative)."""
+        duration = float(duration)
+        if not math.isfinite(duration) or duration < 0:
+            raise ValueError(f"duration must be a finite number >= 0, got {duration}")
+        n = int(round(duration / self.dt))
+        if abs(n * self.dt - duration) > 1e-9 * max(1.0, duration):
+            raise ValueError(f"duration {duration} is not a whole number of steps of dt = "
+                             f"{self.dt}")
+        return n
 
     def kernel_params(self, box) -> np.ndarray:
         params = np.zeros(P.N_PARAMS)

@@ -11,12 +11,11 @@ from pathlib import Path
 
 import numba
 import numpy as np
-from vertex_env._jit import kernel
-
 from . import parameters as P
 from .effects import REGISTRY, T1
 from .geometry import MAX_SIDES, allocate_geometry
 from .mesh.build import from_polygons, hexagonal_lattice
+from .mesh.cells import cell_table
 from .mesh.check import check_tissue
 from .mesh.halfedge import (COUNTER_EVENTS, COUNTER_HOLDS, COUNTER_STEP, EVENT_COLUMNS,
                             EVENT_MERGE, Tissue, copy_tissue, vertex_degree, wrap_vertices)
@@ -46,24 +45,18 @@ class NumericalInstabilityError(RuntimeError):
         self.junctions = tuple(int(j) for j in junctions)
 
 
-@kernel
-def _cell_table(tissue):
-    """CCW vertex indices of every cell, flattened, with offsets."""
-    nc = tissue.cell_he.shape[0]
-    offsets = np.zeros(nc + 1, np.int64)
-    flat = np.zeros(tissue.he_origin.shape[0], np.int64)
-    k = 0
-    for c in range(nc):
-        h0 = tissue.cell_he[c]
-        h = h0
-        while True:
-            flat[k] = tissue.he_origin[h]
-            k += 1
-            h = tissue.he_next[h]
-            if h == h0:
-                break
-        offsets[c + 1] = k
-    return offsets, flat[:k]
+KernelState = namedtuple("KernelState", ["tissue", "geometry", "work", "params", "flags",
+                                         "chunks"])
+KernelState.__doc__ = """What the compiled step loop takes for one simulation, by reference.
+
+``tissue`` (``mesh.halfedge.Tissue``: the state), ``geometry`` (``geometry.Geometry``: scratch
+the loop refreshes), ``work`` (``stepper.Work``: scratch, the last good state, evaluation
+counters), ``params`` (the parameter vector, laid out in ``parameters``), ``flags`` (effect and
+integrator bits, ``Scene.flags``), ``chunks`` (None for the serial passes; n: the threaded
+passes cut each loop into n pieces). ``stepper.advance(tissue, geometry, work, params, flags,
+nsteps, t_end, chunks)`` advances the simulation in place; whoever calls a kernel that
+advances these arrays (``batch.SimulationBatch``) hands its status to
+``Simulation.kernel_returned`` right after, as ``Simulation.run`` does itself."""
 
 
 class Simulation:
@@ -98,12 +91,20 @@ class Simulation:
         Raises ``mesh.InvalidTilingError`` naming the faulty cell or vertex.
         """
         scene = Scene() if scene is None else scene
-        tissue = from_polygons(vertices, cells, box)
-        sim = cls.__new__(cls)
-        sim._attach(scene, tissue, fresh=True)
-        return sim
+        return cls._from_tissue(scene, from_polygons(vertices, cells, box), fresh=True)
 
     # ------------------------------------------------------------------ set-up
+    @classmethod
+    def _from_tissue(cls, scene: Scene, tissue: Tissue, fresh: bool, events=()) -> "Simulation":
+        """The one constructor from arrays (``from_cells``, ``copy``, ``load``): a simulation
+        of ``scene`` that owns ``tissue``; ``fresh`` for a tiling that was never stepped
+        (validated, tensions' previous lengths and the holds of its four-fold vertices set);
+        ``events``: the topology history so far (arrays of ``EVENT_COLUMNS`` rows)."""
+        sim = cls.__new__(cls)
+        sim._attach(scene, tissue, fresh)
+        sim._events = [np.array(e, dtype=np.float64) for e in events if len(e)]
+        return sim
+
     def _attach(self, scene: Scene, tissue: Tissue, fresh: bool):
         from .mesh.build import InvalidTilingError
 
@@ -168,11 +169,7 @@ class Simulation:
             raise ValueError(f"duration must be a finite number >= 0, got {duration}")
         if self.scene.integrator == "adaptive":
             return self._advance(np.iinfo(np.int64).max, self.t + duration, progress, duration)
-        n = int(round(duration / self.scene.dt))
-        if abs(n * self.scene.dt - duration) > 1e-9 * max(1.0, duration):
-            raise ValueError(f"duration {duration} is not a whole number of steps of dt = "
-                             f"{self.scene.dt}")
-        return self.step(n, progress=progress)
+        return self.step(self.scene.steps_in(duration), progress=progress)
 
     def step(self, n: int = 1, progress: bool = False) -> "Simulation":
         """Advance ``n`` time steps (accepted steps, for the adaptive scheme)."""
@@ -197,12 +194,12 @@ class Simulation:
                 status, done = advance(self._tissue, self._geom, self._work, self._params,
                                        self._flags, min(left, self.chunk_steps), t_end,
                                        self._chunks)
-                self._drain_events()
+                error = self.kernel_returned(status)
                 left -= done
                 if bar is not None:
                     bar.update(done if duration is None else self.t - t_start - bar.n)
-                if status not in (P.OK, P.LOG_FULL):
-                    raise self._instability(status)
+                if error is not None:
+                    raise error
                 if done == 0 and status == P.OK:
                     break  # the adaptive scheme reached t_end
         finally:
@@ -210,6 +207,23 @@ class Simulation:
             if bar is not None:
                 bar.close()
         return self
+
+    @property
+    def kernel_state(self) -> KernelState:
+        """The arrays and scalars the compiled step loop takes (see ``KernelState``), for code
+        that runs kernels on this simulation itself (``batch``, benchmarks); read-only use
+        unless a kernel advances the state, then call ``kernel_returned``."""
+        return KernelState(self._tissue, self._geom, self._work, self._params, self._flags,
+                           self._chunks)
+
+    def kernel_returned(self, status: int):
+        """Book-keeping after a compiled call advanced ``kernel_state``: moves the kernel's T1
+        log into the history (the log buffer is reused by the next call) and returns the
+        ``NumericalInstabilityError`` a failure status stands for (None for OK or a full log)."""
+        self._drain_events()
+        if status in (P.OK, P.LOG_FULL):
+            return None
+        return self._instability(status)
 
     def _drain_events(self):
         count = int(self._tissue.counters[COUNTER_EVENTS])
@@ -281,7 +295,8 @@ class Simulation:
 
     def cells(self) -> list:
         """One counter-clockwise array of vertex indices per cell."""
-        offsets, flat = _cell_table(self._tissue)
+        offsets, half_edges = cell_table(self._tissue)
+        flat = self._tissue.he_origin[half_edges]
         return [flat[offsets[c]: offsets[c + 1]] for c in range(len(offsets) - 1)]
 
     def junctions(self) -> np.ndarray:
@@ -384,22 +399,22 @@ class Simulation:
         instead (other integrator, dt, effects, parameters; same nx, ny)."""
         if scene is not None and (scene.nx, scene.ny) != (self.scene.nx, self.scene.ny):
             raise ValueError("copy(scene) keeps the tissue: nx, ny must not change")
-        sim = Simulation.__new__(Simulation)
-        sim._attach(self.scene if scene is None else scene, copy_tissue(self._tissue),
-                    fresh=False)
-        sim._events = [e.copy() for e in self._events]
-        sim._work.calls[:] = 0
-        return sim
+        return Simulation._from_tissue(self.scene if scene is None else scene,
+                                       copy_tissue(self._tissue), fresh=False,
+                                       events=self._events)
 
     # ------------------------------------------------------------------ checkpoints
     def save(self, path) -> Path:
         """Write a checkpoint from which ``load`` resumes bit for bit."""
-        from .io import save_checkpoint
+        from .io import write_checkpoint
 
-        return save_checkpoint(self, path)
+        return write_checkpoint(path, self.scene, self._tissue, self.topology_events)
 
     @classmethod
     def load(cls, path) -> "Simulation":
-        from .io import load_checkpoint
+        """The simulation a checkpoint holds; raises ``CheckpointError`` for anything but an
+        intact checkpoint of this format and version."""
+        from .io import read_checkpoint
 
-        return load_checkpoint(cls, path)
+        ck = read_checkpoint(path)
+        return cls._from_tissue(ck.scene, ck.tissue, fresh=False, events=[ck.events])
