@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from vertex_env import Scene, Simulation
-from vertex_env.observables import defect_table, defects, ring_charges, tables_for, total_charge
+from vertex_env.observables import (clear_cache, defect_table, defects, ring_charges,
+                                    tables_for, total_charge)
 
 from obs_fields import torus_distance, torus_field, zeros_of_torus_field
 
@@ -89,13 +90,101 @@ def test_nematic_pairs_and_angles_agree(lattice16):
     assert np.allclose(a["x"], b["x"]) and np.allclose(a["y"], b["y"])
 
 
-def test_own_directors_match_explicit_angles(ordered_run):
+def _reference_ring_charges(sim, psi):
+    """The paper's vertex charge written out from its definition, in plain Python: the
+    distance-3 ring of cells around each vertex (distance 1: the cells at the vertex; k + 1:
+    edge neighbours of distance-k cells not counted yet), ordered by the angle (atan2) of the
+    minimum-image vector from the vertex to the cell centre (mean of the cell's vertices), the
+    headless differences of consecutive directors wrapped into [-pi/2, pi/2] and summed around
+    the ring / 2pi; director-less cells skipped, 0 with fewer than 3 left."""
+    box = sim.box
+    pos = sim.vertices
+    cells = sim.cells()
+    neighbours = {c: set() for c in range(len(cells))}
+    for a, b in sim.junction_cells()[sim.junction_alive]:
+        neighbours[a].add(b)
+        neighbours[b].add(a)
+    at_vertex = {}
+    centres = np.zeros((len(cells), 2))
+    for c, ring in enumerate(cells):
+        for v in ring:
+            at_vertex.setdefault(int(v), set()).add(c)
+        pts = [pos[ring[0]]]
+        for v in ring[1:]:
+            d = pos[v] - pts[-1]
+            pts.append(pts[-1] + d - box * np.round(d / box))
+        centres[c] = np.mean(pts, axis=0)
+    charge = np.zeros(len(pos))
+    for v, layer in at_vertex.items():
+        seen = set(layer)
+        for _ in range(2):
+            layer = {e for c in layer for e in neighbours[c]} - seen
+            seen |= layer
+        d = centres[sorted(layer)] - pos[v]
+        d -= box * np.round(d / box)
+        ring = np.array(sorted(layer))[np.argsort(np.arctan2(d[:, 1], d[:, 0]), kind="stable")]
+        values = [psi[c] for c in ring if not np.isnan(psi[c])]
+        if len(values) < 3:
+            continue
+        wrapped = [b - a - np.pi * np.round((b - a) / np.pi)
+                   for a, b in zip(values, values[1:] + values[:1])]
+        charge[v] = np.round(sum(wrapped) / np.pi) / 2.0
+    return charge
+
+
+def test_ring_charges_match_the_definition_written_out(ordered_run):
+    """After 200 time units of T1s (irregular rings, four-fold vertices possible), with a
+    random field and some director-less cells, and with the cells' own directors."""
     sim = ordered_run
+    nc = len(sim.tissue.cell_he)
+    rng = np.random.default_rng(7)
+    psi = rng.uniform(-np.pi / 2, np.pi / 2, nc)
+    psi[rng.choice(nc, 20, replace=False)] = np.nan
+    ref = _reference_ring_charges(sim, psi)
+    assert np.count_nonzero(ref) > 20  # a random field is full of charges
+    assert np.array_equal(ring_charges(sim, directors=psi), ref)
     d = sim.geometry().director
-    psi = np.where((d[:, 0] == 0) & (d[:, 1] == 0), np.nan, 0.5 * np.arctan2(d[:, 1], d[:, 0]))
-    a = defect_table(sim)
-    b = defect_table(sim, directors=psi)
-    assert np.array_equal(a, b)
+    own = np.where((d[:, 0] == 0) & (d[:, 1] == 0), np.nan, 0.5 * np.arctan2(d[:, 1], d[:, 0]))
+    assert np.array_equal(ring_charges(sim), _reference_ring_charges(sim, own))
+
+
+def _point_reflected(sim):
+    """The same tissue turned by 180 degrees about the box centre (x -> L - x): the same
+    topology and cached tables, every direction from a vertex to a cell reversed."""
+    other = sim.copy()
+    t = other.tissue
+    t.pos[:] = t.box - t.pos
+    t.he_shift[:] = -t.he_shift  # edge vectors reverse with the positions
+    return other
+
+
+def test_results_do_not_depend_on_earlier_calls(ordered_run):
+    """The same state gives the same bits whatever the finder saw before: a fresh cache,
+    against caches last used at other positions of the same topology (the tissue turned by
+    180 degrees, and moved by the dynamics without T1)."""
+    sim = ordered_run.copy()
+    turned = _point_reflected(sim)
+    moved = sim.copy(sim.scene.replace(effects=("area", "perimeter", "shape_tension")))
+    moved.step(200)
+    for other in (turned, moved):
+        assert np.array_equal(other.tissue.he_next, sim.tissue.he_next)  # same tables
+
+    def results():
+        return (defect_table(sim).tobytes(), ring_charges(sim).tobytes(),
+                repr(defects(sim)), defect_table(sim, directors=np.zeros(len(sim.zeta))).tobytes())
+
+    clear_cache()
+    fresh = results()
+    assert len(defect_table(sim)) > 0
+    for other in (turned, moved, turned):
+        clear_cache()
+        defect_table(other)
+        assert results() == fresh
+        defect_table(other)
+        assert results() == fresh
+    # the turned tissue has the same defects, turned
+    a, b = defect_table(sim), defect_table(turned)
+    assert np.array_equal(np.sort(a["charge"]), np.sort(b["charge"]))
 
 
 def test_fringes_are_the_only_difference(lattice16):

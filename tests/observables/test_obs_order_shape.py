@@ -5,8 +5,9 @@ import pytest
 from vertex_env import Scene, Simulation
 from vertex_env.mesh import hexagonal_lattice
 from vertex_env.mesh.build import HEX_SIDE
-from vertex_env.observables import (elongation, energy, mean_shape_index, nematic_order,
-                                    shape_index, side_fractions, t1_count, t1_rate)
+from vertex_env.observables import (elongation, mean_shape_index, nematic_order, shape_index,
+                                    side_fractions, t1_count, t1_rate)
+from helpers import ACTIVE, degrees
 
 
 def _stretched(nx, ny, factor):
@@ -50,12 +51,33 @@ def test_run_observables(ordered_run):
     assert mean_shape_index(sim) > 3.81
     f = side_fractions(sim)
     assert f.sum() == pytest.approx(1.0) and f[6] < 1.0
-    n = t1_count(sim)
-    assert n == len(sim.t1_events) and n > 0
-    assert t1_rate(sim, sim.t + 1.0) == pytest.approx(n / (sim.t + 1.0))
-    recent = np.count_nonzero(sim.t1_events["time"] > sim.t - 10.0)
-    assert t1_rate(sim, 10.0) == pytest.approx(recent / 10.0)
-    e = energy(sim)
-    assert e.total == pytest.approx(e.passive + e.line_tension)
     with pytest.raises(ValueError):
         t1_rate(sim, 0.0)
+
+
+def _merge_times_by_degree(sim, steps):
+    """Times of the T1 merges seen from outside the log: a merge leaves a vertex slot
+    four-fold that was not four-fold before the step (a vertex changed in a step cannot merge
+    again in it), and the T1 phase runs at the start of the step, at the time before it."""
+    times = []
+    held = set(np.flatnonzero(degrees(sim) == 4))
+    for _ in range(steps):
+        t = sim.t
+        sim.step(1)
+        now = set(np.flatnonzero(degrees(sim) == 4))
+        times += [t] * len(now - held)
+        held = now
+    return np.array(times)
+
+
+def test_t1_count_and_rate_against_an_independent_count():
+    sim = Simulation(Scene(nx=8, ny=8, seed=4, **ACTIVE))
+    times = _merge_times_by_degree(sim, 1500)
+    assert len(times) > 20
+    assert t1_count(sim) == len(times)
+    assert np.array_equal(np.sort(sim.t1_events["time"]), times)
+    for window in (1.0, 4.0, 10.0, sim.t):
+        expected = np.count_nonzero(times > sim.t - window) / window
+        assert t1_rate(sim, window) == pytest.approx(expected, rel=1e-12)
+    # a window before any T1 and one reaching back past the start
+    assert t1_rate(sim, 2 * sim.t) == pytest.approx(len(times) / (2 * sim.t))

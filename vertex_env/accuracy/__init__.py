@@ -20,8 +20,7 @@ import sys
 import time
 from pathlib import Path
 
-from .common import (fit_order, mean_ci, position_error, tension_error, warm_up, welch,
-                     with_scene)
+from .common import fit_order, position_error, tension_error, warm_up
 from .long import (MEMBER_COLUMNS, OBSERVABLES, SUMMARY_COLUMNS, Setting, recommend,
                    run_ensembles, run_member, summarise)
 from .short import (ORDER_COLUMNS, SHORT_COLUMNS, WINDOW_COLUMNS, Window, convergence_orders,
@@ -81,7 +80,8 @@ FILES = dict(short="short_horizon.csv", windows="windows.csv", orders="orders.cs
              trials="stability_trials.csv")
 
 
-def _log_to_stderr(text):
+def log_to_stderr(text):
+    """The study's default log: one line to stderr, flushed (the command's progress)."""
     print(text, file=sys.stderr, flush=True)
 
 
@@ -119,7 +119,7 @@ def _core_version():
 
 
 def run_study(preset="quick", out="docs/accuracy", parts=PARTS, jobs=1, seeds=None,
-              settings=None, plots=True, log=_log_to_stderr):
+              settings=None, plots=True, log=log_to_stderr):
     """Run the parts of ``preset`` and write every table, figure and ``results.md`` to ``out``.
 
     Parts not run keep the CSV files already in ``out`` (so one part can be redone alone).
@@ -268,8 +268,7 @@ __all__ = [
     "run_study", "write_report", "PRESETS", "PARTS", "Setting", "Window", "smooth_window",
     "paper_window", "probe", "run_window", "short_horizon", "convergence_orders",
     "stretched_tiling", "run_member", "run_ensembles", "summarise", "recommend", "trial",
-    "largest_stable_step", "stability_study", "with_scene", "position_error", "tension_error",
-    "mean_ci", "welch", "fit_order", "warm_up", "SHORT_COLUMNS", "ORDER_COLUMNS",
+    "largest_stable_step", "stability_study", "position_error", "tension_error", "fit_order", "warm_up", "SHORT_COLUMNS", "ORDER_COLUMNS",
     "WINDOW_COLUMNS", "MEMBER_COLUMNS", "SUMMARY_COLUMNS", "LIMIT_COLUMNS", "TRIAL_COLUMNS",
     "OBSERVABLES",
 ]

@@ -68,7 +68,7 @@ DEFAULT_OUT = {"quick": "docs/accuracy", "paper": "docs/accuracy/paper",
 
 
 def cmd_accuracy(args) -> int:
-    from . import PARTS, _log_to_stderr, run_study, write_report
+    from . import PARTS, log_to_stderr, run_study, write_report
 
     preset = args.preset or "quick"
     out = args.out or DEFAULT_OUT[preset]
@@ -84,7 +84,7 @@ def cmd_accuracy(args) -> int:
     if args.report_only:
         path = write_report(out, plots=not args.no_plots)
     else:
-        log = None if args.quiet else _log_to_stderr
+        log = None if args.quiet else log_to_stderr
         path = run_study(preset, out, parts=parts, jobs=args.jobs, seeds=args.seeds,
                          settings=args.settings, plots=not args.no_plots, log=log)
     print(path.read_text())

@@ -6,7 +6,7 @@ part within a few time units; what must agree is the statistics. At time ``t`` e
 reports the nematic order S, the mean shape index <q>, the number of +1 defects (the paper's
 finder, ``observables.defects``, charge exactly +1) and the T1 rate over (t/2, t]. A setting
 is *consistent* with the reference when, for all four observables, the 95% confidence interval
-(Welch) of the difference of the ensemble means contains 0.
+(Welch, ``stats.welch_difference_ci``) of the difference of the ensemble means contains 0.
 """
 from __future__ import annotations
 
@@ -19,7 +19,8 @@ import numpy as np
 
 from ..scene import Scene
 from ..simulation import NumericalInstabilityError, Simulation
-from .common import EVALUATIONS, mean_ci, warm_up, welch
+from ..stats import mean_ci, welch_difference_ci
+from .common import EVALUATIONS, warm_up
 
 OBSERVABLES = ("S", "q", "defects", "t1_rate")
 OBSERVABLE_LABELS = {"S": "nematic order S", "q": "mean shape index <q>",
@@ -70,10 +71,7 @@ def run_member(scene_fields: dict, duration: float) -> dict:
         if scene.integrator == "adaptive":
             sim.run(duration)
         else:
-            n = int(round(duration / scene.dt))
-            if abs(n * scene.dt - duration) > 1e-9 * duration:
-                raise ValueError(f"t = {duration} is not a whole number of steps of {scene.dt}")
-            sim.step(n)
+            sim.step(scene.steps_in(duration))
         sim.check()
     except NumericalInstabilityError as exc:
         status = f"failed at t = {exc.time:.4g}: {exc.reason}"
@@ -154,8 +152,10 @@ def summarise(rows, reference: Setting):
                    members=len(mine), failed=len(mine) - len(ok))
         consistent = len(ok) == len(mine) and len(ok) >= 2
         for o in OBSERVABLES:
-            m, ci, _ = mean_ci([r[o] for r in ok])
-            d, dci = welch([r[o] for r in ok], [r[o] for r in ref_rows if r["status"] == "ok"])
+            mean = mean_ci([r[o] for r in ok])
+            diff = welch_difference_ci([r[o] for r in ok],
+                                       [r[o] for r in ref_rows if r["status"] == "ok"])
+            m, ci, d, dci = mean.estimate, mean.half_width, diff.estimate, diff.half_width
             within = bool(np.isfinite(d) and abs(d) <= dci)
             row.update({f"{o}_mean": m, f"{o}_ci": ci, f"{o}_diff": d, f"{o}_diff_ci": dci,
                         f"{o}_ok": within})

@@ -24,8 +24,7 @@ import numpy as np
 from ..mesh.build import hexagonal_lattice
 from ..scene import Scene
 from ..simulation import NumericalInstabilityError, Simulation
-from .common import (NOMINAL_ORDER, cpu_seconds, fit_order, position_error, tension_error,
-                     warm_up, with_scene)
+from .common import NOMINAL_ORDER, cpu_seconds, fit_order, position_error, tension_error, warm_up
 
 NO_T1 = ("area", "perimeter", "shape_tension")
 # errors count towards an order only above this multiple of the reference's own error
@@ -68,7 +67,7 @@ def probe(start: Simulation, duration: float, dt: float = 1e-3):
     """Run RK4 at ``dt`` from ``start`` for ``duration``, sampling every 0.01: the shortest live
     junction, the least elongated cell, the director jumps (> 45 degrees within one sample),
     and the number of cells that jumped."""
-    sim = with_scene(start, start.scene.replace(integrator="rk4", dt=dt))
+    sim = start.copy(start.scene.replace(integrator="rk4", dt=dt))
     geom = sim.geometry()
     min_len = float(geom.length[sim.junction_alive].min())
     min_kappa = float(geom.elongation.min())
@@ -78,7 +77,7 @@ def probe(start: Simulation, duration: float, dt: float = 1e-3):
     n = int(round(duration / SAMPLE))
     sample = duration / n
     for _ in range(n):
-        sim.step(int(round(sample / dt)))
+        sim.step(sim.scene.steps_in(sample))
         geom = sim.geometry()
         min_len = min(min_len, float(geom.length[sim.junction_alive].min()))
         min_kappa = min(min_kappa, float(geom.elongation.min()))
@@ -130,7 +129,7 @@ def paper_window(n: int = 16, seed: int = 0, p0: float = 3.2, zeta: float = -0.1
     base.run(t_start)
     best = None
     for _ in range(max_tries):
-        start = with_scene(base, base.scene.replace(effects=NO_T1))
+        start = base.copy(base.scene.replace(effects=NO_T1))
         stats = probe(start, duration, probe_dt)
         if best is None or stats[0] > best[1][0]:
             best = (start, stats, base.t)
@@ -157,7 +156,7 @@ def _timed_window(window: Window, scene: Scene, min_cpu=0.2, max_repeats=5):
     times = []
     result = None
     while True:
-        sim = with_scene(window.start, scene)
+        sim = window.start.copy(scene)
         try:
             _, c = cpu_seconds(lambda: sim.run(window.duration))
         except NumericalInstabilityError as exc:
@@ -174,8 +173,8 @@ def run_window(window: Window, dts, tolerances=(), reference_dt=1e-4, schemes=("
     """Rows (dicts of ``SHORT_COLUMNS``) for every scheme and step size in one window, and the
     window's description row (``WINDOW_COLUMNS``)."""
     warm_up()
-    ref = with_scene(window.start, window.scene("rk4", reference_dt)).run(window.duration)
-    check = with_scene(window.start, window.scene("rk4", 2 * reference_dt)).run(window.duration)
+    ref = window.start.copy(window.scene("rk4", reference_dt)).run(window.duration)
+    check = window.start.copy(window.scene("rk4", 2 * reference_dt)).run(window.duration)
     self_error = max(position_error(ref, check), tension_error(ref, check))
     cells = window.start.scene.n_cells
     runs = [(s, dt, None) for s in schemes for dt in dts]

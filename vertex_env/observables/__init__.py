@@ -3,6 +3,7 @@ radial profiles around +1 defects (definitions in MODEL.md, "Observables").
 
 Every function takes a ``Simulation`` and runs compiled kernels on its raw arrays; topology
 tables are cached per connectivity, so each can be called every control step of an episode.
+Results depend on the state alone, never on earlier calls (``tests/observables`` checks it).
 """
 from .defects import (DEFECT_DTYPE, Defect, defect_table, defects, fine_charges, ring_charges,
                       total_charge)
@@ -11,13 +12,13 @@ from .flicker import undone_fraction, undone_mask
 from .msd import MSDRecorder
 from .order import nematic_order
 from .profiles import DefectProfiles, Profiles, defect_profiles
-from .shape import (elongation, energy, mean_shape_index, shape_index, side_fractions, sides,
-                    t1_count, t1_rate)
-from .topology import tables_for
+from .shape import (elongation, mean_shape_index, shape_index, side_fractions, sides, t1_count,
+                    t1_rate)
+from .topology import clear_cache, tables_for
 
 __all__ = [
     "nematic_order", "director_angles", "shape_index", "mean_shape_index", "elongation",
-    "energy", "sides", "side_fractions", "t1_count", "t1_rate", "defects", "Defect", "defect_table", "DEFECT_DTYPE",
+    "sides", "side_fractions", "t1_count", "t1_rate", "defects", "Defect", "defect_table", "DEFECT_DTYPE",
     "fine_charges", "ring_charges", "total_charge", "defect_profiles", "DefectProfiles",
-    "Profiles", "MSDRecorder", "tables_for", "undone_fraction", "undone_mask",
+    "Profiles", "MSDRecorder", "tables_for", "clear_cache", "undone_fraction", "undone_mask",
 ]

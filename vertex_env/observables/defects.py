@@ -55,9 +55,10 @@ but leaves the total over them, and the zero sum, unchanged.
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from vertex_env._jit import inline_kernel, kernel
 
-from .fields import director_angles, half_turns, min_image
+from ..periodic import min_image_1d, min_image_scaled_1d, wrap_1d
+from .fields import director_angles, half_turns
 from .topology import tables_for
 
 STRAGGLER_RATIO = 2  # a group touching a same-charge group this many times larger joins it
@@ -68,7 +69,7 @@ Defect.__doc__ = """One merged defect: ``charge`` (+-1/2, +-1, ...), position ``
 ``alignment`` <cos 2(psi - theta_radial)> around it (-1 vortex ... +1 aster)."""
 
 
-@njit(cache=True, inline="always")
+@inline_kernel
 def _pseudo_angle(dx, dy):
     """A cheap, branch-free monotone stand-in for the angle of (dx, dy), in [-1, 3).
 
@@ -80,13 +81,23 @@ def _pseudo_angle(dx, dy):
     return p + (dx < 0.0) * (2.0 - 2.0 * p)
 
 
-@njit(cache=True)
-def _ring_charges(pos, box, centre, psi, vertex_he, layer_off, near, q2):
+@inline_kernel
+def _before(key_a, cell_a, key_b, cell_b):
+    """The ring order: by angle, ties (cells at one angle) by cell index, so that the sorted
+    ring is unique up to rotation and the charge cannot depend on the order found."""
+    return key_a < key_b or (key_a == key_b and cell_a < cell_b)
+
+
+@kernel
+def _ring_charges(pos, box, centre, psi, vertex_he, layer_off, ring_order, q2):
     """Twice the paper's charge at every vertex (distance-3 ring, director-less cells skipped).
 
-    Each ring only needs its cyclic counter-clockwise order, so the ring is checked for being
-    cyclically sorted by angle and re-sorted only if not; the sorted order is written back into
-    ``near`` (the cached table), which makes the next call's check pass in O(ring) time.
+    ``ring_order``: the tables' scratch copy of the rings (``Tables.ring_order``). Each ring
+    only needs its cyclic counter-clockwise order, so a ring is checked for being cyclically
+    sorted (by angle, then cell index) and re-sorted in place only if not, which makes the
+    next call's check pass in O(ring) time. The charge, a sum of whole half-turns around the
+    cycle, is the same for every rotation of the one sorted cycle, so it does not depend on
+    what earlier calls left in ``ring_order``.
     """
     lx = box[0]
     ly = box[1]
@@ -108,31 +119,30 @@ def _ring_charges(pos, box, centre, psi, vertex_he, layer_off, near, q2):
         px = pos[v, 0]
         py = pos[v, 1]
         for k in range(m):
-            c = near[s + k]
-            dx = centre[c, 0] - px
-            dy = centre[c, 1] - py
-            key[k] = _pseudo_angle(dx - lx * np.rint(dx * ilx), dy - ly * np.rint(dy * ily))
-        descents = 1 if key[0] < key[m - 1] else 0
+            c = ring_order[s + k]
+            key[k] = _pseudo_angle(min_image_scaled_1d(centre[c, 0] - px, lx, ilx),
+                                   min_image_scaled_1d(centre[c, 1] - py, ly, ily))
+        descents = 1 if _before(key[0], ring_order[s], key[m - 1], ring_order[s + m - 1]) else 0
         for k in range(m - 1):
-            if key[k + 1] < key[k]:
+            if _before(key[k + 1], ring_order[s + k + 1], key[k], ring_order[s + k]):
                 descents += 1
         if descents > 1:
-            for k in range(1, m):  # insertion sort of the ring by angle
+            for k in range(1, m):  # insertion sort of the ring by (angle, cell)
                 a = key[k]
-                c = near[s + k]
+                c = ring_order[s + k]
                 i = k
-                while i > 0 and key[i - 1] > a:
+                while i > 0 and _before(a, c, key[i - 1], ring_order[s + i - 1]):
                     key[i] = key[i - 1]
-                    near[s + i] = near[s + i - 1]
+                    ring_order[s + i] = ring_order[s + i - 1]
                     i -= 1
                 key[i] = a
-                near[s + i] = c
+                ring_order[s + i] = c
         n = 0
         first = 0.0
         last = 0.0
         turns = 0.0
         for k in range(m):
-            p = psi[near[s + k]]
+            p = psi[ring_order[s + k]]
             if np.isnan(p):
                 continue
             if n == 0:
@@ -147,7 +157,7 @@ def _ring_charges(pos, box, centre, psi, vertex_he, layer_off, near, q2):
         q2[v] = -int(turns)
 
 
-@njit(cache=True)
+@kernel
 def _fine_charges(vertex_he, vert_cells, vert_deg, psi, q2):
     """Twice the winding over the cells around each vertex (director-less cells: psi = 0)."""
     for v in range(vertex_he.shape[0]):
@@ -167,7 +177,7 @@ def _fine_charges(vertex_he, vert_cells, vert_deg, psi, q2):
         q2[v] = -int(turns)
 
 
-@njit(cache=True)
+@kernel
 def _merge(q2, pos, box, centre, psi, layer_off, near, near_vert_off, near_vert, vert_deg):
     """Group same-charge vertices within three cells, densest first (see module docstring)."""
     lx = box[0]
@@ -212,19 +222,19 @@ def _merge(q2, pos, box, centre, psi, layer_off, near, near_vert_off, near_vert,
                 label[u] = nd
                 members[nm] = u
                 nm += 1
-                sx += min_image(pos[u, 0] - pos[v, 0], lx)
-                sy += min_image(pos[u, 1] - pos[v, 1], ly)
+                sx += min_image_1d(pos[u, 0] - pos[v, 0], lx)
+                sy += min_image_1d(pos[u, 1] - pos[v, 1], ly)
         count = nm - d_off[nd]
         x = pos[v, 0] + sx / count
         y = pos[v, 1] + sy / count
-        x -= lx * np.floor(x / lx)
-        y -= ly * np.floor(y / ly)
+        x = wrap_1d(x, lx)
+        y = wrap_1d(y, ly)
         best = v
         best_r2 = np.inf
         for k in range(d_off[nd], nm):
             u = members[k]
-            dx = min_image(pos[u, 0] - x, lx)
-            dy = min_image(pos[u, 1] - y, ly)
+            dx = min_image_1d(pos[u, 0] - x, lx)
+            dy = min_image_1d(pos[u, 1] - y, ly)
             if dx * dx + dy * dy < best_r2:
                 best_r2 = dx * dx + dy * dy
                 best = u
@@ -240,7 +250,7 @@ def _merge(q2, pos, box, centre, psi, layer_off, near, near_vert_off, near_vert,
             d_off[:nd + 1], members[:nm])
 
 
-@njit(cache=True)
+@kernel
 def _alignment(x, y, lx, ly, centre, psi, near, start, stop):
     """Mean cos 2(psi_c - theta_c) over near[start:stop]; theta_c = angle from (x, y) to c."""
     total = 0.0
@@ -249,8 +259,8 @@ def _alignment(x, y, lx, ly, centre, psi, near, start, stop):
         c = near[k]
         if np.isnan(psi[c]):
             continue
-        dx = min_image(centre[c, 0] - x, lx)
-        dy = min_image(centre[c, 1] - y, ly)
+        dx = min_image_1d(centre[c, 0] - x, lx)
+        dy = min_image_1d(centre[c, 1] - y, ly)
         r2 = dx * dx + dy * dy
         if r2 == 0.0:
             continue
@@ -260,7 +270,7 @@ def _alignment(x, y, lx, ly, centre, psi, near, start, stop):
     return total / n if n else 0.0
 
 
-@njit(cache=True)
+@kernel
 def _join(q2, d_off, members, vert_cells, vert_deg, cell_vert_off, cell_vert):
     """Attach straggler groups to the same-charge group they touch (see the module docstring).
 
@@ -317,7 +327,7 @@ def _join(q2, d_off, members, vert_cells, vert_deg, cell_vert_off, cell_vert):
     return kept[:n_final], off, out
 
 
-@njit(cache=True)
+@kernel
 def _absorb(d_q2, d_core, near_vert_off, near_vert, d_off, members, nv):
     """parent[k] = the same-sign |charge| >= 1 defect absorbing half-charge defect k, else -1.
 
@@ -360,7 +370,7 @@ def _find(sim, directors, absorb_fringes, join_stragglers):
     geom, psi, tab = _inputs(sim, directors)
     t = sim.tissue
     q2 = np.zeros(len(t.vertex_he), np.int64)
-    _ring_charges(t.pos, t.box, geom.centre, psi, t.vertex_he, tab.layer_off, tab.near_cells, q2)
+    _ring_charges(t.pos, t.box, geom.centre, psi, t.vertex_he, tab.layer_off, tab.ring_order, q2)
     d_q2, d_x, d_y, d_al, d_core, d_seed, d_off, members = _merge(
         q2, t.pos, t.box, geom.centre, psi, tab.layer_off, tab.near_cells, tab.near_vert_off,
         tab.near_vert, tab.vert_deg)
@@ -389,7 +399,7 @@ def ring_charges(sim, directors=None) -> np.ndarray:
     geom, psi, tab = _inputs(sim, directors)
     t = sim.tissue
     q2 = np.zeros(len(t.vertex_he), np.int64)
-    _ring_charges(t.pos, t.box, geom.centre, psi, t.vertex_he, tab.layer_off, tab.near_cells, q2)
+    _ring_charges(t.pos, t.box, geom.centre, psi, t.vertex_he, tab.layer_off, tab.ring_order, q2)
     return q2 / 2.0
 
 

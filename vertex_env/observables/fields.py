@@ -6,13 +6,12 @@ test the defect finder apart from the mechanics, may be given as angles (NaN = n
 geometry's nematic pairs ``(cos 2psi, sin 2psi)`` with ``(0, 0)`` = none.
 """
 import numpy as np
-from numba import njit
-
+from vertex_env._jit import inline_kernel, kernel
 
 INV_PI = 1.0 / np.pi
 
 
-@njit(cache=True)
+@kernel
 def nematic_to_angle(director):
     """psi = atan2(sin 2psi, cos 2psi) / 2 per cell; NaN where the pair is (0, 0)."""
     nc = director.shape[0]
@@ -27,12 +26,7 @@ def nematic_to_angle(director):
     return out
 
 
-@njit(cache=True, inline="always")
-def min_image(d, length):
-    return d - length * np.rint(d / length)
-
-
-@njit(cache=True, inline="always")
+@inline_kernel
 def half_turns(dpsi):
     """Whole half-turns removed when wrapping a headless difference into [-pi/2, pi/2].
 

@@ -7,10 +7,12 @@ previous record. This is exact as long as no centre moves by half a box side or 
 records: record after every run chunk (a chunk of t = 1 moves cells by far less).
 """
 import numpy as np
-from numba import njit
+from vertex_env._jit import kernel
+
+from ..periodic import min_image_1d
 
 
-@njit(cache=True)
+@kernel
 def _advance(centre, previous, unwrapped, origin, box, subtract_drift):
     lx = box[0]
     ly = box[1]
@@ -18,8 +20,8 @@ def _advance(centre, previous, unwrapped, origin, box, subtract_drift):
     for c in range(nc):
         dx = centre[c, 0] - previous[c, 0]
         dy = centre[c, 1] - previous[c, 1]
-        unwrapped[c, 0] += dx - lx * np.rint(dx / lx)
-        unwrapped[c, 1] += dy - ly * np.rint(dy / ly)
+        unwrapped[c, 0] += min_image_1d(dx, lx)
+        unwrapped[c, 1] += min_image_1d(dy, ly)
         previous[c, 0] = centre[c, 0]
         previous[c, 1] = centre[c, 1]
     mx = 0.0

@@ -4,12 +4,12 @@ With unit nematics n_c = (cos 2psi_c, sin 2psi_c), cos 2 beta_{c,c'} = n_c . n_c
 trigonometry. Pairs with a director-less cell are left out (MODEL.md); S is NaN if none is left.
 """
 import numpy as np
-from numba import njit
+from vertex_env._jit import kernel
 
 from .fields import director_angles
 
 
-@njit(cache=True)
+@kernel
 def _pair_order(he_cell, junction_alive, nematic):
     total = 0.0
     n = 0

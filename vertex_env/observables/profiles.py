@@ -19,7 +19,9 @@ and accumulators from separate processes can be merged.
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from vertex_env._jit import kernel
+
+from ..periodic import min_image_1d
 
 from .defects import defects as find_defects
 from .topology import tables_for
@@ -33,7 +35,7 @@ Profiles.__doc__ = """Result of ``DefectProfiles.result``: ``r`` bin centres, ``
 ``C_phi_gamma``, the pair counts per bin, the number of defects and snapshots pooled."""
 
 
-@njit(cache=True)
+@kernel
 def _accumulate_cells(dx_def, dy_def, box, centre, area, perim, kappa, sides, dr, nbin,
                       cell_acc, side_acc):
     lx = box[0]
@@ -42,8 +44,8 @@ def _accumulate_cells(dx_def, dy_def, box, centre, area, perim, kappa, sides, dr
         for c in range(centre.shape[0]):
             dx = centre[c, 0] - dx_def[d]
             dy = centre[c, 1] - dy_def[d]
-            dx -= lx * np.rint(dx / lx)
-            dy -= ly * np.rint(dy / ly)
+            dx = min_image_1d(dx, lx)
+            dy = min_image_1d(dy, ly)
             b = int(np.sqrt(dx * dx + dy * dy) / dr)
             if b >= nbin:
                 continue
@@ -57,7 +59,7 @@ def _accumulate_cells(dx_def, dy_def, box, centre, area, perim, kappa, sides, dr
             side_acc[b, n] += 1.0
 
 
-@njit(cache=True)
+@kernel
 def _accumulate_junctions(x_def, y_def, box, pos, he_origin, junction_alive, edge, tension, dr,
                           nbin, junc_acc):
     lx = box[0]
@@ -77,8 +79,8 @@ def _accumulate_junctions(x_def, y_def, box, pos, he_origin, junction_alive, edg
         for d in range(x_def.shape[0]):
             dx = mx - x_def[d]
             dy = my - y_def[d]
-            dx -= lx * np.rint(dx / lx)
-            dy -= ly * np.rint(dy / ly)
+            dx = min_image_1d(dx, lx)
+            dy = min_image_1d(dy, ly)
             r = np.sqrt(dx * dx + dy * dy)
             b = int(r / dr)
             if b >= nbin or r == 0.0:

@@ -1,5 +1,5 @@
-"""Per-cell shape observables: shape index q = p / sqrt(a), elongation kappa, side counts; the
-energy; T1 counts and rates.
+"""Per-cell shape observables: shape index q = p / sqrt(a), elongation kappa, side counts; T1
+counts and rates (the energy is ``Simulation.energy()``).
 
 All read one fresh ``sim.geometry()`` and return copies (the geometry buffers are reused by the
 simulator).
@@ -23,11 +23,6 @@ def mean_shape_index(sim) -> float:
 def elongation(sim) -> np.ndarray:
     """kappa_c = (g1 - g2) / (g1 + g2) of the gyration tensor, per cell (0 for isotropic cells)."""
     return sim.geometry().elongation.copy()
-
-
-def energy(sim):
-    """``sim.energy()``: (passive e_VM, sum gamma l, total) -- the total is the paper's Fig. 1c."""
-    return sim.energy()
 
 
 def sides(sim) -> np.ndarray:

@@ -7,11 +7,17 @@ breadth-first search and cached under a 64-bit fingerprint of the half-edge arra
 or resolution changes the fingerprint and the tables are rebuilt on the next call; positions do
 not enter. The fingerprint costs one pass over the half-edges (a few microseconds at 32x32) and
 is safer than an event counter (it also sees checkpoints, copies and tissues edited by hand).
+
+The tables are read-only for every observable, except ``ring_order``: the defect finder's
+scratch copy of the distance-3 rings, which it keeps sorted by angle from one call to the next
+only to save work (its results are the same whatever order it finds there).
 """
 from collections import OrderedDict, namedtuple
 
 import numpy as np
-from numba import njit
+from vertex_env._jit import kernel
+
+from ..mesh.cells import cell_table
 
 Tables = namedtuple("Tables", [
     "cell_vert_off", "cell_vert",   # CSR: vertices of cell c in CCW order
@@ -20,6 +26,7 @@ Tables = namedtuple("Tables", [
     "layer_off", "near_cells",      # near_cells[layer_off[v, k]:layer_off[v, k+1]] = distance k+1
     "sides",                        # (nc,) number of sides of each cell
     "near_vert_off", "near_vert",   # CSR: vertices of the cells at distance <= 3 (v included)
+    "ring_order",                   # scratch: near_cells with the distance-3 rings sorted
 ])
 Tables.__doc__ = "Topology tables; see the module docstring. Build with ``tables_for(tissue)``."
 
@@ -29,7 +36,7 @@ _CACHE = OrderedDict()
 _CACHE_SIZE = 16
 
 
-@njit(cache=True)
+@kernel
 def topology_fingerprint(he_origin, he_next, he_cell):
     """A 64-bit hash of the connectivity (not of the positions): sum_h key_h * w_h mod 2^64.
 
@@ -48,29 +55,7 @@ def topology_fingerprint(he_origin, he_next, he_cell):
     return acc
 
 
-@njit(cache=True)
-def _cell_tables(he_origin, he_next, he_cell, cell_he):
-    nc = cell_he.shape[0]
-    nh = he_origin.shape[0]
-    vert_off = np.zeros(nc + 1, np.int64)
-    vert = np.zeros(nh, np.int64)
-    nb = np.zeros(nh, np.int64)
-    k = 0
-    for c in range(nc):
-        h0 = cell_he[c]
-        h = h0
-        while True:
-            vert[k] = he_origin[h]
-            nb[k] = he_cell[h ^ 1]
-            k += 1
-            h = he_next[h]
-            if h == h0:
-                break
-        vert_off[c + 1] = k
-    return vert_off, vert[:k].copy(), nb[:k].copy()
-
-
-@njit(cache=True)
+@kernel
 def _vertex_tables(he_prev, he_cell, vertex_he):
     nv = vertex_he.shape[0]
     cells = np.full((nv, MAX_DEGREE), -1, np.int64)
@@ -92,7 +77,7 @@ def _vertex_tables(he_prev, he_cell, vertex_he):
     return cells, deg
 
 
-@njit(cache=True)
+@kernel
 def _rings(vert_cells, vert_deg, nb_off, nb, nc, capacity):
     """Breadth-first layers of cells around every vertex; returns (layer_off, cells, ok)."""
     nv = vert_cells.shape[0]
@@ -132,7 +117,7 @@ def _rings(vert_cells, vert_deg, nb_off, nb, nc, capacity):
     return layer_off, out[:k].copy(), True
 
 
-@njit(cache=True)
+@kernel
 def _near_vertices(layer_off, near, cell_vert_off, cell_vert, nv, capacity):
     """The distinct vertices of every vertex's cells at distance <= 3 (its own included)."""
     off = np.zeros(nv + 1, np.int64)
@@ -156,8 +141,9 @@ def _near_vertices(layer_off, near, cell_vert_off, cell_vert, nv, capacity):
 
 def build_tables(tissue) -> Tables:
     """All neighbour tables of ``tissue`` (a ``mesh.halfedge.Tissue``), uncached."""
-    vert_off, vert, nb = _cell_tables(tissue.he_origin, tissue.he_next, tissue.he_cell,
-                                      tissue.cell_he)
+    vert_off, half_edges = cell_table(tissue)
+    vert = tissue.he_origin[half_edges]  # the vertices of each cell, CCW
+    nb = tissue.he_cell[half_edges ^ 1]  # the cell across each of its edges
     vert_cells, vert_deg = _vertex_tables(tissue.he_prev, tissue.he_cell, tissue.vertex_he)
     nc = len(tissue.cell_he)
     capacity = 32 * len(tissue.vertex_he) + 64
@@ -174,7 +160,7 @@ def build_tables(tissue) -> Tables:
             break
         capacity *= 2
     return Tables(vert_off, vert, vert_off, nb, vert_cells, vert_deg, layer_off, near,
-                  np.diff(vert_off), nvert_off, nvert)
+                  np.diff(vert_off), nvert_off, nvert, near.copy())
 
 
 def fingerprint(tissue) -> int:
@@ -194,3 +180,8 @@ def tables_for(tissue) -> Tables:
     else:
         _CACHE.move_to_end(key)
     return tables
+
+
+def clear_cache() -> None:
+    """Drop every cached table (frees memory; results never depend on the cache)."""
+    _CACHE.clear()

@@ -53,11 +53,41 @@ def test_area_only_forces_match_fd():
     assert _fd_error(sim) < TOL
 
 
+def _energies_from_polygons(sim):
+    """e_VM and sum gamma l from the cell polygons and junction list alone (NumPy, minimum
+    image between neighbouring vertices; shoelace areas), not from the compiled geometry."""
+    box, pos, sc = sim.box, sim.vertices, sim.scene
+    passive = 0.0
+    for ring in sim.cells():
+        d = np.diff(pos[np.append(ring, ring[0])], axis=0)
+        d -= box * np.round(d / box)
+        pts = np.vstack([[0.0, 0.0], np.cumsum(d, axis=0)[:-1]])
+        area = 0.5 * np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1])
+        perimeter = np.sum(np.hypot(d[:, 0], d[:, 1]))
+        passive += (area - 1.0) ** 2 + sc.k_p * (perimeter - sc.p0) ** 2
+    alive = sim.junction_alive
+    ends = sim.junctions()[alive]
+    e = pos[ends[:, 1]] - pos[ends[:, 0]]
+    e -= box * np.round(e / box)
+    line = float(np.sum(sim.tensions[alive] * np.hypot(e[:, 0], e[:, 1])))
+    return passive, line
+
+
+def test_energy_matches_polygons_and_junctions(rng, t1_tissue_with_holds):
+    for sim in (Simulation(scene(8, 8, seed=4, perturbation=0.2, **ACTIVE)), t1_tissue_with_holds):
+        _random_tensions(sim, rng)
+        passive, line = _energies_from_polygons(sim)
+        e = sim.energy()
+        assert abs(line) > 0.1
+        assert e.passive == pytest.approx(passive, rel=1e-12)
+        assert e.line_tension == pytest.approx(line, rel=1e-12)
+        assert e.total == pytest.approx(passive + line, rel=1e-12)
+
+
 def test_active_forces_match_fd_at_frozen_tensions_on_perturbed_lattice(rng):
     sim = Simulation(scene(8, 8, seed=4, perturbation=0.2, **ACTIVE))
     _random_tensions(sim, rng)
-    e = sim.energy()
-    assert e.line_tension != 0.0 and e.total == e.passive + e.line_tension
+    assert sim.energy().line_tension != 0.0
     err = _fd_error(sim)
     print(f"active FD error 8x8 perturbed: {err:.2e}")
     assert err < TOL

@@ -1,10 +1,9 @@
 """The accuracy-cost study (``vertex_env.accuracy``) on tiny configurations: every part returns
 rows with the expected columns, the smooth window shows each scheme's nominal order, and the
 command writes its tables, report and figures."""
-import math
-
 import numpy as np
 import pytest
+from scipy import stats as scipy_stats
 
 import vertex_env as ve
 from vertex_env import accuracy as acc
@@ -20,19 +19,19 @@ def smooth():
     return w, rows, meta
 
 
-def test_with_scene_keeps_the_state_bit_for_bit():
+def test_copy_with_a_scene_keeps_the_state_bit_for_bit():
     sim = ve.Simulation(ve.Scene(nx=8, ny=8, seed=2)).run(1.0)
     a = sim.copy().step(30)
-    b = common.with_scene(sim, sim.scene).step(30)
+    b = sim.copy(sim.scene).step(30)
     assert np.array_equal(a.tissue.pos, b.tissue.pos)
     assert np.array_equal(a.tensions, b.tensions)
     assert a.t == b.t and a.steps == b.steps
-    c = common.with_scene(sim, sim.scene.replace(integrator="rk4", dt=0.05))
+    c = sim.copy(sim.scene.replace(integrator="rk4", dt=0.05))
     assert c.scene.integrator == "rk4" and c.t == sim.t
     c.step(2)
     assert sim.t == pytest.approx(1.0)  # the original is untouched
     with pytest.raises(ValueError):
-        common.with_scene(sim, sim.scene.replace(nx=10))
+        sim.copy(sim.scene.replace(nx=10))
 
 
 def test_short_horizon_rows(smooth):
@@ -86,9 +85,40 @@ def test_long_horizon_rows_and_summary():
     for s in summary:
         assert set(s) == set(acc.SUMMARY_COLUMNS)
         assert s["members"] == 2 and s["failed"] == 0
-    assert summary[0]["reference"] and summary[0]["S_diff"] == 0
-    best = acc.recommend(summary)
-    assert best is None or not best["reference"]
+    # the differences against the reference, from the member rows and scipy's own Welch test
+    ref_S = [r["S"] for r in rows if r["setting"] == ref.label]
+    for s in summary[1:]:
+        mine = [r["S"] for r in rows if r["setting"] == s["setting"]]
+        welch = scipy_stats.ttest_ind(mine, ref_S, equal_var=False).confidence_interval(0.95)
+        assert s["S_diff"] == pytest.approx(np.mean(mine) - np.mean(ref_S), rel=1e-12)
+        assert s["S_diff_ci"] == pytest.approx(0.5 * (welch.high - welch.low), rel=1e-9)
+        assert s["S_ok"] == bool(welch.low <= 0 <= welch.high)
+
+
+def _member(setting, seed, value, cost):
+    return dict(setting=setting.label, scheme=setting.scheme, dt=setting.dt,
+                tolerance=float("nan"), seed=seed, status="ok", S=value, q=3.9 + value,
+                defects=2 + seed % 2, t1_rate=1.0 + value, cpu_s_per_t=cost)
+
+
+def test_recommend_picks_the_cheapest_consistent_setting():
+    """Synthetic ensembles with a known answer: "same" draws from the reference's
+    distribution, "biased" is shifted by far more than the spread and is cheaper, so only
+    "same" may be recommended (and never the reference, which is cheaper still)."""
+    ref, same, biased = (acc.Setting("euler", 0.001), acc.Setting("euler", 0.01),
+                         acc.Setting("euler", 0.1))
+    rng = np.random.default_rng(3)
+    rows = []
+    for seed in range(8):
+        rows.append(_member(ref, seed, 0.5 + 0.05 * rng.standard_normal(), cost=0.5))
+        rows.append(_member(same, seed, 0.5 + 0.05 * rng.standard_normal(), cost=2.0))
+        rows.append(_member(biased, seed, 5.0 + 0.05 * rng.standard_normal(), cost=1.0))
+    summary = acc.summarise(rows, ref)
+    verdict = {s["setting"]: s["consistent"] for s in summary}
+    assert verdict[same.label] and not verdict[biased.label]
+    assert acc.recommend(summary)["setting"] == same.label
+    # with the good setting gone, nothing qualifies (the reference does not count)
+    assert acc.recommend([s for s in summary if s["setting"] != same.label]) is None
 
 
 def test_largest_stable_step_brackets_the_limit():
@@ -102,13 +132,7 @@ def test_largest_stable_step_brackets_the_limit():
     assert unstable and all(t["t_reached"] < 2.0 for t in unstable)
 
 
-def test_statistics():
-    assert common.t975(5) == pytest.approx(2.571)
-    assert common.t975(1000) == pytest.approx(1.962, abs=2e-3)
-    m, ci, n = common.mean_ci([1.0, 2.0, 3.0, float("nan")])
-    assert (m, n) == (2.0, 3) and ci == pytest.approx(4.303 / math.sqrt(3))
-    d, dci = common.welch([1.0, 2.0, 3.0], [1.0, 2.0, 3.0])
-    assert d == 0 and dci > 0
+def test_fit_order():
     order, n = common.fit_order([0.1, 0.05, 0.025], [1e-2, 2.5e-3, 1e-20], floor=1e-12)
     assert n == 2 and order == pytest.approx(2.0)
 

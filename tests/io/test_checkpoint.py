@@ -1,5 +1,6 @@
 """Checkpoints: save/load resumes bit for bit (through T1s and mid-hold); anything but an
 intact checkpoint is refused with ``CheckpointError``."""
+import hashlib
 import json
 import zipfile
 
@@ -7,7 +8,7 @@ import numpy as np
 import pytest
 
 from vertex_env import CheckpointError, Simulation
-from helpers import ACTIVE, assert_same_state, degrees, n_holds, scene, step_until
+from helpers import ACTIVE, assert_same_state, degrees, scene, step_until
 
 
 def _sim_mid_hold(seed=3, hold_phase=0):
@@ -30,11 +31,15 @@ def test_save_load_mid_hold_resumes_bit_identically(tmp_path, hold_phase):
     back = Simulation.load(path)
     assert back.scene == sim.scene
     assert_same_state(sim, back)
-    n_before = len(sim.t1_events)
+    n_before, t_save = len(sim.t1_events), sim.t
     sim.step(1500)
     back.step(1500)
-    assert len(sim.t1_events) > n_before + 10  # T1s after the restart, held vertices resolved
-    assert np.all(degrees(sim)[held] != 4) or n_holds(sim) > 0
+    assert len(sim.t1_events) > n_before + 10  # T1s after the restart
+    # every vertex held at the save is resolved within its hold (plus the step that ends it)
+    ev = back.topology_events
+    for v in held:
+        when = ev[(ev[:, 1] == 2) & (ev[:, 2] == v) & (ev[:, 0] >= t_save), 0]
+        assert len(when) and when[0] <= t_save + back.scene.hold + back.scene.dt + 1e-9, v
     assert_same_state(sim, back)
     back.check()
 
@@ -174,20 +179,47 @@ def test_tampered_array_with_valid_zip_raises(tmp_path, good_bytes):
         Simulation.load(path)
 
 
+def _sign(arrays):
+    """The checksum of a checkpoint's arrays, written out from the format: SHA-256 over the
+    arrays in name order, each as its name, dtype, shape and raw bytes."""
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(name.encode() + str(a.dtype).encode() + str(a.shape).encode() + a.tobytes())
+    return np.frombuffer(h.hexdigest().encode(), np.uint8)
+
+
 def test_wrong_version_or_format_raises(tmp_path, good_bytes):
+    """Files that pass the checksum (re-signed after the change) and differ only in the
+    version or the format tag are refused for that reason."""
+    data, sim = good_bytes
+    src = tmp_path / "good.npz"
+    src.write_bytes(data)
+    with np.load(src) as z:
+        arrays = {k: z[k] for k in z.files if k != "checksum"}
+        assert np.array_equal(_sign(arrays), z["checksum"])  # the test signs as the format does
+    meta = json.loads(arrays["meta"].tobytes())
+    path = tmp_path / "resigned.npz"
+    np.savez(path, **arrays, checksum=_sign(arrays))
+    assert_same_state(sim, Simulation.load(path))
+    for change, message in (({"version": 99}, "version 99"),
+                            ({"format": "something-else"}, "format 'something-else'")):
+        a = dict(arrays, meta=np.frombuffer(json.dumps(dict(meta, **change)).encode(), np.uint8))
+        np.savez(path, **a, checksum=_sign(a))
+        with pytest.raises(CheckpointError, match=message):
+            Simulation.load(path)
+
+
+def test_missing_array_with_a_valid_checksum_raises(tmp_path, good_bytes):
     data, _ = good_bytes
     src = tmp_path / "good.npz"
     src.write_bytes(data)
     with np.load(src) as z:
-        arrays = {k: z[k] for k in z.files}
-    meta = json.loads(arrays["meta"].tobytes())
-    for change in ({"version": 99}, {"format": "something-else"}):
-        m = dict(meta, **change)
-        a = dict(arrays, meta=np.frombuffer(json.dumps(m).encode(), np.uint8))
-        path = tmp_path / "v.npz"
-        np.savez(path, **a)
-        with pytest.raises(CheckpointError):
-            Simulation.load(path)
+        arrays = {k: z[k] for k in z.files if k not in ("checksum", "tissue/tension")}
+    path = tmp_path / "short.npz"
+    np.savez(path, **arrays, checksum=_sign(arrays))
+    with pytest.raises(CheckpointError, match="missing arrays.*tension"):
+        Simulation.load(path)
 
 
 @pytest.mark.parametrize("kind", ["missing", "text", "empty", "other_npz", "empty_zip"])

@@ -1,4 +1,4 @@
-"""Time per call of the observables at 32x32 (not a test: ``python tests/observables/bench_observables.py``).
+"""Time per call of the observables at 32x32: ``python scripts/bench_observables.py [run_time]``.
 
 Reports the best of several repeats of CPU time per call, on the initial lattice and after a run
 in the paper's nematic regime (p0 = 3.2, zeta = -0.18).

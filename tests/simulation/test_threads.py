@@ -36,7 +36,8 @@ def test_threaded_run_is_bit_identical(scene):
         threaded.run(5.0)
         _same(serial, threaded)
     threaded.check()
-    assert np.any(threaded._work.half_force != 0) and serial._work.half_force.size == 0
+    assert np.any(threaded.kernel_state.work.half_force != 0)  # the threaded pushes ran
+    assert serial.kernel_state.work.half_force.size == 0
     if "t1" in serial.scene.effects and scene.get("p0") == 3.6:
         assert len(serial.t1_events) > 20  # the comparison went through T1s and holds
 
@@ -45,12 +46,14 @@ def test_vertex_table_follows_every_t1():
     sim = ve.Simulation(ve.Scene(nx=10, ny=10, p0=3.6, zeta=-0.3, seed=5, threads=2))
     for _ in range(10):
         sim.run(2.0)
-        live = sim._tissue.vertex_he >= 0  # a merged-away vertex's row is never read
-        kept = sim._geom.vertex_fans[live].copy()
-        build_cell_table(sim._tissue, sim._geom)
-        assert np.array_equal(kept, sim._geom.vertex_fans[live])
+        k = sim.kernel_state
+        live = k.tissue.vertex_he >= 0  # a merged-away vertex's row is never read
+        kept = k.geometry.vertex_fans[live].copy()
+        build_cell_table(k.tissue, k.geometry)
+        assert np.array_equal(kept, k.geometry.vertex_fans[live])
     assert len(sim.t1_events) > 10
-    degrees = (sim._geom.vertex_fans >= 0).sum(axis=1)[sim._tissue.vertex_he >= 0]
+    k = sim.kernel_state
+    degrees = (k.geometry.vertex_fans >= 0).sum(axis=1)[k.tissue.vertex_he >= 0]
     assert set(np.unique(degrees)) <= {3, 4}
 
 
@@ -68,12 +71,21 @@ def test_threaded_failure_names_the_same_offender():
 
 
 def test_batch_of_threaded_scenes_matches_serial_runs():
+    """A batch gives its threads to the replicas (each runs the serial passes); the same
+    threaded scenes then continue alone on their own threaded passes. Both legs must give the
+    serial run's bits, and each leg must have run the path it claims."""
     scene = ve.Scene(nx=6, ny=6, p0=3.6, zeta=-0.3, threads=2)
     batch = SimulationBatch.from_scene(scene, 2)
-    batch.run(3.0)
+    batch.run(1.5)
+    pushes = [s.kernel_state.work.half_force for s in batch.simulations]
+    assert all(p.size > 0 and not np.any(p) for p in pushes)  # the batch ran serial passes
     for b, sim in enumerate(batch.simulations):
+        sim.run(1.5)
+        assert np.any(pushes[b] != 0)  # alone, the threaded pushes ran
         alone = ve.Simulation(scene.replace(seed=scene.seed + b, threads=1)).run(3.0)
-        assert np.array_equal(sim.tissue.pos, alone.tissue.pos)
+        assert alone.kernel_state.work.half_force.size == 0
+        assert len(alone.t1_events) > 0
+        _same(sim, alone)
 
 
 def test_threads_is_validated_and_saved(tmp_path):

@@ -1,0 +1,90 @@
+"""The package's structure, read from its source with ``ast``: no import cycle, and no module
+reading another module's underscore names. Each allowlist below holds what lives in files
+this branch did not own (the core kernels, envs/, marl/, agents/, reproduce/); when a fix
+lands, its entry must go (a stale entry fails the test), so the lists only shrink."""
+import pytest
+
+from package_graph import cycles, import_graph, private_uses
+
+# Import edges that close a cycle, in the core (issue 12, threads as a layer): compose.py and
+# t1.py import parallel.py at their bottom, parallel.py imports both at its top.
+KNOWN_CYCLE_EDGES = {
+    ("vertex_env.effects.compose", "vertex_env.parallel"),
+    ("vertex_env.t1", "vertex_env.parallel"),
+}
+
+# (module, source text) of reads of another module's underscore names, in files other
+# branches own. The fix is a public hook on the owning class or module.
+KNOWN_PRIVATE_USES = {
+    # envs/vector.py drives the envs it batches through their private hooks (issue 13)
+    ("vertex_env.envs.vector", "s._flags"),  # -> Simulation.kernel_state.flags
+    ("vertex_env.envs.vector", "u._advanced"),  # the back-channel VertexEnv._simulate reads
+    ("vertex_env.envs.vector", "u._failure"),
+    ("vertex_env.envs.vector", "u._cell_zeta"),
+    ("vertex_env.envs.vector", "u._n_interval"),
+    ("vertex_env.envs.vector", "u._check_action"),
+    # marl/ reads the single-agent task's internals (issue 13)
+    ("vertex_env.marl.parallel", "self.task._prev"),
+    ("vertex_env.marl.parallel", "self.task._bin_cells"),
+    ("vertex_env.marl.parallel", "self.task._scene"),
+    ("vertex_env.marl.parallel", "self.task._last_defects"),
+    ("vertex_env.marl.parallel", "self.task._rules"),
+    ("vertex_env.marl.defect_placement_v0", "from vertex_env.marl.tasks import _fixed"),
+    ("vertex_env.marl.nematic_directed_v0", "from vertex_env.marl.tasks import _fixed"),
+    ("vertex_env.marl.nematic_v0", "from vertex_env.marl.tasks import _fixed"),
+    # agents/ reads the envs' internals (issue 13)
+    ("agents.baselines", "env._bins"),
+    ("agents.baselines", "u._scene"),
+    ("agents.baselines", "task._scene"),
+    # reproduce/ (issue 15): the topology cache no longer needs clearing
+    # (observables.clear_cache() is public); the tracker and the quiet context are private
+    ("vertex_env.reproduce.record", "getattr(topology, '_CACHE', None)"),
+    ("vertex_env.reproduce.ensemble", "from vertex_env.reproduce.record import _CentreTracker"),
+    ("vertex_env.reproduce.claims", "A._quiet"),
+}
+
+
+@pytest.fixture(scope="module")
+def graph():
+    return import_graph()
+
+
+def test_the_graph_sees_the_package(graph):
+    # a parser that found nothing would pass everything below
+    assert len(graph) > 60
+    assert "vertex_env.stepper" in graph["vertex_env.simulation"]
+    assert "vertex_env.simulation" in graph["vertex_env.batch"]
+    assert "vertex_env.parameters" in graph["vertex_env.effects.compose"]  # from .. import
+
+
+def test_no_import_cycle(graph):
+    for a, b in KNOWN_CYCLE_EDGES:
+        assert b in graph.get(a, ()), f"{a} no longer imports {b}: drop it from the allowlist"
+    pruned = {m: {t for t in ts if (m, t) not in KNOWN_CYCLE_EDGES} for m, ts in graph.items()}
+    assert cycles(pruned) == []
+    assert cycles(graph) != [], "the allowlisted cycle is gone: empty KNOWN_CYCLE_EDGES"
+
+
+def test_no_module_reads_another_modules_private_names():
+    found = {(m, text) for m, _, text in private_uses()}
+    new = sorted(found - KNOWN_PRIVATE_USES)
+    stale = sorted(KNOWN_PRIVATE_USES - found)
+    assert not new, f"reads of another module's underscore names: {new}"
+    assert not stale, f"fixed, drop from the allowlist: {stale}"
+
+
+def test_the_checker_catches_what_it_should(tmp_path, monkeypatch):
+    import package_graph
+
+    pkg = tmp_path / "vertex_env"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("from . import b\nclass A:\n    def f(self, o):\n"
+                              "        self._own = 1\n        return o._secret, self._own\n")
+    (pkg / "b.py").write_text("from .a import _hidden\nfrom . import a\n")
+    monkeypatch.setattr(package_graph, "ROOT", tmp_path)
+    monkeypatch.setattr(package_graph, "PACKAGES", ("vertex_env",))
+    assert package_graph.cycles(package_graph.import_graph()) == [["vertex_env.a",
+                                                                  "vertex_env.b"]]
+    assert {t for _, _, t in package_graph.private_uses()} == {
+        "o._secret", "from vertex_env.a import _hidden"}
