@@ -14,8 +14,9 @@ def tm(f, *a, n=50):
     return np.median(ts)*1e6
 for n in (64, 128):
     s = Simulation(Scene(nx=n, ny=n, seed=1)); s.step(20)
-    T, G = s._tissue, s._geom
-    me = s._params[P.MAX_EDGE]
+    k = s.kernel_state
+    T, G = k.tissue, k.geometry
+    me = k.params[P.MAX_EDGE]
     pos32 = T.pos.astype(np.float32); box32 = T.box.astype(np.float32)
     e32 = G.edge.astype(np.float32); l32 = G.length.astype(np.float32)
     t64 = tm(GM.junction_block, T.junction_alive, T.he_origin, T.he_shift, T.box, T.pos, G.edge, G.length, me)

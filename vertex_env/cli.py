@@ -12,6 +12,7 @@ in-process.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import math
 import sys
@@ -281,7 +282,10 @@ def cmd_bench(args) -> int:
                                                            flush=True))
         print()
         print(bench.format_batch(brows))
-    if args.vector:
+    if args.vector and importlib.util.find_spec("gymnasium") is None:
+        print("vertex-env bench: no vector-env table: it needs gymnasium (the [envs] extra)",
+              file=sys.stderr)
+    elif args.vector:
         print(f"vertex-env bench: vector envs of {args.vector} Nematic-v0 envs of {args.batch_size}x"
               f"{args.batch_size}, SyncVectorEnv against BatchedVectorEnv", file=sys.stderr,
               flush=True)
@@ -296,9 +300,6 @@ def cmd_bench(args) -> int:
 
 
 # --------------------------------------------------------------------------- parser
-_REPRODUCE_UNAVAILABLE = [""]  # why ``vertex-env reproduce`` is missing, if it is
-
-
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -372,19 +373,29 @@ def build_parser() -> argparse.ArgumentParser:
     add_arguments(accuracy)
     accuracy.set_defaults(func=cmd_accuracy)
 
-    try:  # run and bench must not depend on the reproduce package importing
-        from .reproduce.cli import add_arguments as reproduce_arguments
-    except ImportError as exc:
-        _REPRODUCE_UNAVAILABLE[0] = str(exc)
-        return parser
-
     reproduce = sub.add_parser(
         "reproduce", help="the paper's ensembles (Dask), HDF5 records, figures, claims table",
         description="Run the paper's ensembles on a Dask cluster (local by default), store them "
                     "in HDF5 and draw Figs. 1-5 and the phase diagram (vertex_env.reproduce).")
+    try:  # run and bench must not depend on the reproduce package importing
+        from .reproduce.cli import add_arguments as reproduce_arguments
+    except ImportError as exc:
+        reproduce.set_defaults(func=_unavailable("reproduce", exc, "reproduce"))
+        return parser
     reproduce_arguments(reproduce)
     reproduce.set_defaults(func=cmd_reproduce)
     return parser
+
+
+def _unavailable(command, exc, extra):
+    """A command function that explains why ``command`` cannot run here."""
+
+    def explain(args) -> int:
+        print(f"vertex-env {command}: needs the [{extra}] extra "
+              f"(python3 -m pip install -e \".[{extra}]\"): {exc}", file=sys.stderr)
+        return 2
+
+    return explain
 
 
 def cmd_reproduce(args) -> int:

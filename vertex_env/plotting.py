@@ -28,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .mesh.cells import cell_table
+from .periodic import image_offset, wrap
 
 def _pick_backend():
     """Use Agg when there is no display and nobody chose a backend (a no-op otherwise)."""
@@ -55,28 +57,20 @@ def cell_polygons(sim):
     tissue = sim.tissue
     geom = sim.geometry()
     box = np.asarray(tissue.box, float)
-    pos = tissue.pos
-    origin = tissue.he_origin
-    nxt = tissue.he_next
-    shift = tissue.he_shift
-    sides = np.asarray(geom.sides, np.int64).copy()
+    pos, origin, shift = tissue.pos, tissue.he_origin, tissue.he_shift
+    offsets, half_edges = cell_table(tissue)
+    sides = np.diff(offsets)
     nc = len(sides)
     nmax = int(sides.max()) if nc else 0
-    h = np.asarray(tissue.cell_he, np.int64).copy()
-    verts = np.empty((nc, nmax, 2))
-    u = pos[origin[h]].copy()
-    for k in range(nmax):
-        verts[:, k] = u
-        active = k + 1 < sides
-        if not active.any():
-            verts[:, k + 1:] = u[:, None, :]
-            break
-        # edge vector of h: pos[far] + shift * box - pos[near], exact on the torus
-        edge = pos[origin[h ^ 1]] + shift[h] * box - pos[origin[h]]
-        u = np.where(active[:, None], u + edge, u)
-        h = np.where(active, nxt[h], h)
+    # (nc, nmax) half-edges of each cell; rows past a cell's sides add a zero edge
+    h = half_edges[offsets[:-1, None] + np.minimum(np.arange(nmax)[None, :], sides[:, None] - 1)]
+    # edge vector of h: pos[far] + shift * box - pos[near], exact on the torus
+    edge = pos[origin[h ^ 1]] + shift[h] * box - pos[origin[h]]
+    edge[np.arange(nmax)[None, :] >= sides[:, None] - 1] = 0.0
+    steps = np.concatenate([pos[origin[h[:, :1]]], edge[:, :-1]], axis=1)
+    verts = np.cumsum(steps, axis=1)  # sequential sums: vertex k + 1 = vertex k + edge k
     centre = np.asarray(geom.centre, float)
-    offset = np.floor(centre / box) * box
+    offset = image_offset(centre, box)
     verts -= offset[:, None, :]
     return verts, sides, centre - offset
 
@@ -235,7 +229,7 @@ def plot_tissue(sim, ax=None, color_by=None, show_directors=True, show_tensions=
         edge = np.asarray(geom.edge, float)[alive]
         start = np.asarray(tissue.pos, float)[a]
         mid = start + 0.5 * edge
-        start = start - np.floor(mid / box) * box
+        start = start - image_offset(mid, box)
         end = start + edge
         seg_lo = np.minimum(start, end)
         seg_hi = np.maximum(start, end)
@@ -278,7 +272,7 @@ def plot_tissue(sim, ax=None, color_by=None, show_directors=True, show_tensions=
     # defects
     pos_d, charge = _defect_table(defects)
     if len(pos_d):
-        pos_d = pos_d - np.floor(pos_d / box) * box
+        pos_d = wrap(pos_d, box)
         didx, dshift = periodic_copies(pos_d, pos_d, box, window)
         pos_d, charge = pos_d[didx] + dshift, charge[didx]
         base = float(np.clip(1500.0 / np.sqrt(max(visible, 1.0)), 30.0, 250.0))

@@ -17,6 +17,7 @@ from .geometry import MAX_SIDES, allocate_geometry
 from .mesh.build import from_polygons, hexagonal_lattice
 from .mesh.cells import cell_table
 from .mesh.check import check_tissue
+from .periodic import wrap
 from .mesh.halfedge import (COUNTER_EVENTS, COUNTER_HOLDS, COUNTER_STEP, EVENT_COLUMNS,
                             EVENT_MERGE, Tissue, copy_tissue, vertex_degree, wrap_vertices)
 from .scene import Scene
@@ -290,8 +291,7 @@ class Simulation:
     @property
     def vertices(self) -> np.ndarray:
         """(nv, 2) vertex positions wrapped into the box (free slots sit at the origin)."""
-        pos = self._tissue.pos
-        return pos - np.floor(pos / self._tissue.box) * self._tissue.box
+        return wrap(self._tissue.pos, self._tissue.box)
 
     def cells(self) -> list:
         """One counter-clockwise array of vertex indices per cell."""
