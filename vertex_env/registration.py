@@ -29,21 +29,30 @@ def _register() -> None:
 
 
 class _AfterGymnasiumImport(importlib.abc.MetaPathFinder):
-    """Finds nothing itself: on the first import of gymnasium it takes itself off
-    ``sys.meta_path``, lets the other finders find gymnasium and wraps that loader's
-    ``exec_module`` so the ids are registered once gymnasium has run."""
+    """Finds nothing itself: asked for gymnasium, it lets the other finders find it and wraps
+    that spec's ``exec_module``, so the ids are registered once gymnasium has run; it leaves
+    ``sys.meta_path`` when that happens (a spec looked up but never loaded, as
+    ``importlib.util.find_spec`` does, leaves it in place)."""
+
+    def __init__(self):
+        self._searching = False
 
     def find_spec(self, fullname, path=None, target=None):
-        if fullname != PACKAGE:
+        if fullname != PACKAGE or self._searching:
             return None
-        if self in sys.meta_path:
-            sys.meta_path.remove(self)
-        spec = importlib.util.find_spec(PACKAGE)
+        self._searching = True
+        try:
+            spec = importlib.util.find_spec(PACKAGE)
+        finally:
+            self._searching = False
         if spec is None or spec.loader is None or not hasattr(spec.loader, "exec_module"):
             return spec
         exec_module = spec.loader.exec_module
+        hook = self
 
         def exec_then_register(module):
+            if hook in sys.meta_path:
+                sys.meta_path.remove(hook)
             exec_module(module)
             _register()
 

@@ -28,7 +28,9 @@ def test_import_vertex_env_loads_no_rl_or_cluster_package():
 
 
 def test_the_gymnasium_ids_appear_when_gymnasium_is_imported():
-    code = ("import vertex_env\nimport gymnasium\n"
+    # a look-up that does not import (as ``vertex-env bench`` does) must not spend the hook
+    code = ("import vertex_env, importlib.util\nassert importlib.util.find_spec('gymnasium')\n"
+            "import gymnasium\n"
             "assert 'vertex_env/Nematic-v0' in gymnasium.registry\n"
             "assert 'vertex_env/DefectPlacement-v0' in gymnasium.registry\n"
             "assert callable(vertex_env.parallel_env) and callable(vertex_env.env)\n")
@@ -60,3 +62,8 @@ def test_dependencies_and_extras():
     eps = project["entry-points"]["gymnasium.envs"]
     assert eps == {"vertex_env": "vertex_env.envs:register_envs"}
     assert "torch==2.13.0" in (ROOT / "constraints.txt").read_text().split()
+
+
+def test_the_ids_are_registered_when_gymnasium_came_first():
+    _loaded_after("import gymnasium\nimport vertex_env\n"
+                  "assert 'vertex_env/NematicDirected-v0' in gymnasium.registry\n")
