@@ -76,7 +76,10 @@ def test_t1_count_and_rate_against_an_independent_count():
     assert len(times) > 20
     assert t1_count(sim) == len(times)
     assert np.array_equal(np.sort(sim.t1_events["time"]), times)
-    for window in (1.0, 4.0, 10.0, sim.t):
+    dt = sim.scene.dt
+    # windows whose start falls half a step before or after a T1: it counts, or it does not
+    windows = [1.0, 4.0, 10.0, sim.t] + [sim.t - te + h for te in times[::7] for h in (dt / 2, -dt / 2)]
+    for window in windows:
         expected = np.count_nonzero(times > sim.t - window) / window
         assert t1_rate(sim, window) == pytest.approx(expected, rel=1e-12)
     # a window before any T1 and one reaching back past the start
