@@ -22,12 +22,15 @@ from .mesh.halfedge import TISSUE_FIELDS, Tissue
 from .scene import Scene
 
 FORMAT = "vertex_env-checkpoint"
-VERSION = 1
+VERSION = 2
+# version 1: written when a step began with its T1 phase (now it ends with it); still read, and
+# ``Simulation.load`` runs the pending T1 phase once
+READABLE_VERSIONS = (1, 2)
 
 
-Checkpoint = namedtuple("Checkpoint", ["scene", "tissue", "events"])
-Checkpoint.__doc__ = """What a checkpoint holds: the ``Scene``, the ``Tissue`` arrays and the topology
-history (rows of ``mesh.halfedge.EVENT_COLUMNS``)."""
+Checkpoint = namedtuple("Checkpoint", ["scene", "tissue", "events", "version"])
+Checkpoint.__doc__ = """What a checkpoint holds: the ``Scene``, the ``Tissue`` arrays, the topology
+history (rows of ``mesh.halfedge.EVENT_COLUMNS``) and the format version it was written in."""
 
 
 class CheckpointError(ValueError):
@@ -87,9 +90,9 @@ def read_checkpoint(path) -> Checkpoint:
         raise CheckpointError(f"{path}: corrupted metadata (not a JSON object)")
     if meta.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a vertex_env checkpoint (format {meta.get('format')!r})")
-    if meta.get("version") != VERSION:
+    if meta.get("version") not in READABLE_VERSIONS:
         raise CheckpointError(f"{path}: checkpoint version {meta.get('version')} but this "
-                              f"vertex_env reads version {VERSION}")
+                              f"vertex_env reads versions {READABLE_VERSIONS}")
     stored = arrays.pop("checksum").tobytes().decode(errors="replace")
     if _digest(arrays) != stored:
         raise CheckpointError(f"{path}: checksum mismatch: the file is corrupted")
@@ -99,4 +102,4 @@ def read_checkpoint(path) -> Checkpoint:
         raise CheckpointError(f"{path}: missing arrays {missing}")
     scene = Scene.from_dict(meta["scene"])
     tissue = Tissue(*(np.array(arrays[f"tissue/{n}"]) for n in TISSUE_FIELDS))
-    return Checkpoint(scene, tissue, np.array(arrays["events"]))
+    return Checkpoint(scene, tissue, np.array(arrays["events"]), int(meta["version"]))

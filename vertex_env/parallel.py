@@ -140,7 +140,7 @@ def gather_forces(vertex_he, he_prev, fans, half_force, force):
 
 
 @parallel_kernel
-def scan_lists(alive, lengths, prev_length, l0, lists, counts, chunks):
+def scan_lists(alive, lengths, prev_length, l0, lists, counts, chunks, tissue):
     """``t1.scan_candidates`` on each chunk: chunk k's candidates (local indices, sorted) in
     ``lists[lo:hi]``, their number in ``counts[k]``. Each thread scans the junctions whose
     lengths it has just computed: read from the other core, they cost more than the scan."""
@@ -148,14 +148,14 @@ def scan_lists(alive, lengths, prev_length, l0, lists, counts, chunks):
     for k in prange(chunks):
         lo, hi = chunk_bounds(n, k, chunks)
         counts[k] = scan_candidates(alive[lo:hi], lengths[lo:hi], prev_length[lo:hi], l0,
-                                    lists[lo:hi])
+                                    lists[lo:hi], tissue, lo)
 
 
 @kernel
-def scan_chunks(alive, lengths, prev_length, l0, lists, counts, cand, chunks):
+def scan_chunks(alive, lengths, prev_length, l0, lists, counts, cand, chunks, tissue):
     """The T1 candidates of all junctions, sorted as ``t1.scan_candidates`` sorts them: the
     chunks' sorted lists merged in chunk order by the same stable insertion (ties by index)."""
-    scan_lists(alive, lengths, prev_length, l0, lists, counts, chunks)
+    scan_lists(alive, lengths, prev_length, l0, lists, counts, chunks, tissue)
     n_all = alive.shape[0]
     total = 0
     for k in range(chunks):

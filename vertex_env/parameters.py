@@ -4,8 +4,12 @@ A scene is turned into one ``params`` float64 array and one ``flags`` integer; k
 them with these constants (numba freezes module-level integers at compile time).
 """
 # indices into params
-DT, K_P, P0, TAU, L0, HOLD, L_NEW, MAX_EDGE, TOLERANCE = range(9)
-N_PARAMS = 9
+DT, K_P, P0, TAU, L0, HOLD, L_NEW, MAX_EDGE, TOLERANCE, CROSSINGS = range(10)
+N_PARAMS = 10
+
+# params[CROSSINGS]: the scene's crossing policy (Scene.crossings)
+ALLOW, RAISE, COLLAPSE = 0.0, 1.0, 2.0
+CROSSING_POLICIES = {"allow": ALLOW, "raise": RAISE, "collapse": COLLAPSE}
 
 # status codes returned by the step loop
 OK = 0
@@ -16,6 +20,7 @@ LOG_FULL = 4       # the T1 log is nearly full; the caller drains it and goes on
 BAD_TOPOLOGY = 5   # a T1 operation found a configuration it cannot handle
 STEP_UNDERFLOW = 6  # the adaptive scheme could not meet its tolerance with any step size
 TOO_MANY_SIDES = 7  # a cell grew more sides than the cell table holds (geometry.MAX_SIDES)
+CROSSING = 8       # a cell's boundary crosses itself (mesh.simplicity), which no T1 undoes
 
 # the integrator's code sits in bits 12..15 of the flags
 INTEGRATOR_SHIFT = 12
@@ -29,4 +34,7 @@ STATUS_TEXT = {
     BAD_TOPOLOGY: "a T1 transition met a configuration it cannot resolve",
     STEP_UNDERFLOW: "the adaptive step size fell below 1e-12 dt without meeting the tolerance",
     TOO_MANY_SIDES: "a cell has more sides than the cell table holds (32)",
+    CROSSING: "a cell's boundary crosses itself (an edge folded over its neighbour, or a "
+              "vertex passed through an edge of its own cell) and the scene's T1 rule did not "
+              "undo it",
 }

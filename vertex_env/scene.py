@@ -41,6 +41,16 @@ class Scene:
         integrator: time scheme. tolerance: error target of adaptive schemes. dtype: precision.
         threads: threads for the passes over one tissue (1: the serial kernels). Results are
             bit-identical for any value; more than the machine has run as many as it has.
+        crossings: what happens to cells that are no longer simple polygons. Under every
+            policy the T1 rule collapses a junction shorter than ``l0`` that has turned inside
+            out (it shrank through zero, or folded over a neighbour, within one step).
+            ``"raise"`` (default): at the end of every compiled call (each ``run``/``step``,
+            and every ``Simulation.chunk_steps`` steps) a crossing stops the run with
+            ``NumericalInstabilityError`` naming the cells. ``"collapse"``: as ``"raise"``,
+            and every step also collapses the shortest junction of any vertex whose edges
+            have turned round (a corner swept through zero angle), whatever its length; a
+            pass over every vertex, about 15% of a step. ``"allow"``: no check; the state may
+            then be no tiling (``Simulation.check`` says so).
     """
 
     nx: int = 32
@@ -60,6 +70,7 @@ class Scene:
     tolerance: float = 1e-6
     dtype: str = "float64"
     threads: int = 1
+    crossings: str = "raise"
 
     def __post_init__(self):
         object.__setattr__(self, "effects", tuple(self.effects))
@@ -107,6 +118,9 @@ class Scene:
         if "area" not in self.effects:
             raise SceneError("effects must include 'area': without area elasticity nothing "
                              "keeps cells from collapsing")
+        if self.crossings not in P.CROSSING_POLICIES:
+            raise SceneError(f"crossings must be one of {tuple(P.CROSSING_POLICIES)}, got "
+                             f"{self.crossings!r}")
         if self.integrator not in INTEGRATORS:
             raise SceneError(f"integrator must be one of {INTEGRATORS}, got {self.integrator!r}")
         if self.dtype == "float32":
@@ -154,6 +168,7 @@ class Scene:
         params[P.L_NEW] = self.l_new
         params[P.MAX_EDGE] = 0.5 * float(np.min(box))
         params[P.TOLERANCE] = self.tolerance
+        params[P.CROSSINGS] = P.CROSSING_POLICIES[self.crossings]
         return params
 
     def replace(self, **changes) -> "Scene":

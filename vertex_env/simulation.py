@@ -89,7 +89,10 @@ class Simulation:
     def from_cells(cls, vertices, cells, box, scene: Scene | None = None) -> "Simulation":
         """Start from any tiling of the periodic box (cells counter-clockwise, vertex degree 3 or 4).
 
-        Raises ``mesh.InvalidTilingError`` naming the faulty cell or vertex.
+        Vertex rows that no cell names are kept as free slots, so the simulator's own export
+        (``vertices``, ``cells()``, ``box``, which has such rows while a four-fold vertex is
+        held) imports with the same indices. Raises ``mesh.InvalidTilingError`` naming the
+        faulty cell or vertex.
         """
         scene = Scene() if scene is None else scene
         return cls._from_tissue(scene, from_polygons(vertices, cells, box), fresh=True)
@@ -250,8 +253,17 @@ class Simulation:
             junctions = (index,)
             cells = (int(self._tissue.he_cell[2 * index]), int(self._tissue.he_cell[2 * index + 1]))
         triangle = status == P.BAD_CELL and int(self._geom.sides[index]) == 3
+        if status == P.CROSSING:
+            from .mesh.simplicity import crossing_cells
+
+            cells = tuple(int(c) for c in crossing_cells(self._geom))
         if status == P.BAD_TOPOLOGY:
             remedy = "report this tiling: the T1 rule met a configuration it cannot resolve"
+        elif status == P.CROSSING:
+            remedy = ("the tissue has left the regime the paper's rules describe: "
+                      "Scene(crossings='collapse') also collapses folds at longer junctions "
+                      "(about 15% slower), weaker activity avoids them, and "
+                      "Scene(crossings='allow') goes on regardless")
         elif status == P.TOO_MANY_SIDES:
             remedy = ("the tissue has left the vertex model's regime (T1 cascades); weaker "
                       "activity or a larger l0/l' ratio")
@@ -264,9 +276,23 @@ class Simulation:
         else:
             remedy = "use a smaller dt, or integrator='adaptive'"
         reason = P.STATUS_TEXT.get(status, str(status))
+        if status == P.CROSSING:
+            kept = "The simulation keeps this state, crossing included"
+        else:
+            kept = "The simulation keeps the last good state"
+            if self._geometry(with_shape=False) != P.OK:
+                kept = ("The simulation keeps the state the failure left (a T1 transition had "
+                        "changed it: its geometry fails too)")
+            else:
+                from .mesh.simplicity import crossing_cells
+
+                crossed = crossing_cells(self._geom).tolist()
+                if crossed:  # the run had left the tissue regime within the failing call
+                    kept = (f"The simulation keeps the last good state, whose cells {crossed} "
+                            "cross themselves (checked only where calls end)")
         msg = (f"step {self.steps} (t = {self.t:.6g}): {reason}; cells {list(cells)}, junctions "
-               f"{list(junctions)}. The simulation keeps the last good state (t = {self.t:.6g}); "
-               f"save() it to inspect. Remedy: {remedy} (dt = {self.scene.dt}).")
+               f"{list(junctions)}. {kept} (t = {self.t:.6g}); save() it to inspect. "
+               f"Remedy: {remedy} (dt = {self.scene.dt}).")
         return NumericalInstabilityError(msg, time=self.t, step=self.steps, reason=reason,
                                          cells=cells, junctions=junctions)
 
@@ -384,14 +410,21 @@ class Simulation:
                 "shape_tension": int(c[CALL_SHAPE_TENSION]), "t1": int(c[CALL_T1_SCAN]),
                 "directors": int(c[CALL_DIRECTORS])}
 
-    def check(self) -> None:
-        """Raise ``mesh.TopologyError`` on any broken invariant of the current state."""
+    def check(self, simple: bool = True) -> None:
+        """Raise ``mesh.TopologyError`` on any broken invariant of the current state: the
+        half-edge structure (``mesh.check``), positive areas that add up to the box, and (with
+        ``simple``) every cell a simple polygon (``mesh.simplicity``)."""
+        from .mesh.check import TopologyError
+        from .mesh.simplicity import crossing_cells
+
         status = self._geometry(with_shape=False)
         check_tissue(self._tissue, self._geom.area)
         if status != P.OK:
-            from .mesh.check import TopologyError
-
             raise TopologyError(self._status_message(status, "geometry"))
+        crossing = crossing_cells(self._geom) if simple else ()
+        if len(crossing):
+            raise TopologyError(f"cells {crossing.tolist()} are not simple polygons (their "
+                                "boundaries cross themselves)")
 
     def copy(self, scene: Scene | None = None) -> "Simulation":
         """An independent simulation in exactly this state (positions, tensions, topology,
@@ -417,4 +450,11 @@ class Simulation:
         from .io import read_checkpoint
 
         ck = read_checkpoint(path)
-        return cls._from_tissue(ck.scene, ck.tissue, fresh=False, events=[ck.events])
+        sim = cls._from_tissue(ck.scene, ck.tissue, fresh=False, events=[ck.events])
+        if ck.version == 1:  # written before steps ended with their T1 phase: run it now
+            from .stepper import finish_step
+
+            error = sim.kernel_returned(finish_step(*sim.kernel_state))
+            if error is not None:
+                raise error
+        return sim

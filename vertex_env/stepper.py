@@ -1,17 +1,25 @@
 """The compiled step loop: many steps per call, no Python and no allocation inside.
 
-One step (a "cycle") at time t:
+One step at time t:
 
-1. geometry of the current positions, which also validates them (finite, every cell of positive
+1. vertices the last update carried out of the box are wrapped back (edges stay exact through
+   the integer shifts);
+2. the integrator advances positions and tensions by dt using the enabled effects;
+3. geometry of the new positions, which also validates them (finite, every cell of positive
    area, every edge shorter than half the box) and, with the coupling on, the tensions. A state
-   that fails is rolled back to the last good one and the loop stops with a status code;
-2. vertices are wrapped into the box (edges stay exact through the integer shifts);
-3. the T1 phase (only in scenes with ``t1``), then the geometry again if the topology changed;
-4. the integrator advances positions and tensions by dt using the enabled effects.
+   that fails is rolled back to the one before the update and the loop stops with a status;
+4. the T1 phase (only in scenes with ``t1``), then the geometry of what it changed.
 
-A call ends after a position update and then validates it once more, so the sequence of
+The geometry the next update uses is so always a function of the stored positions (the wrap
+comes before it is computed, never between), which is what makes resuming exact.
+
+A step so ends with its T1 phase, and so does a call: the state a call leaves is a tissue (a
+junction that shrank through zero in the last update is already collapsed), and the sequence of
 operations does not depend on where calls start or end: run(2T) and run(T); run(T) are
-bit-identical, and so is save/load in between.
+bit-identical, and so is save/load in between. (In version-1 checkpoints a step began with its T1
+phase; ``Simulation.load`` runs that phase once for such a file, ``finish_step``.) Unless the scene
+allows crossings (``Scene.crossings``), a call then checks that every cell is a simple polygon
+(``mesh.simplicity``) and stops with ``CROSSING`` if one is not.
 """
 from collections import namedtuple
 
@@ -26,8 +34,9 @@ from .geometry import rebuild_cell_row, refresh_after_events, refresh_fan_rows
 from .integrators import (ADAPTIVE, EULER, MAX_STAGES, NEEDS_WRAP, adaptive_update, euler_update,
                           euler_update_threaded, fixed_rk_update)
 from .mesh.halfedge import COUNTER_EVENTS, COUNTER_STEP, wrap_vertices
-from .parameters import (BAD_TENSION, BAD_TOPOLOGY, INTEGRATOR_SHIFT, LOG_FULL, MAX_EDGE, OK,
-                         TOO_MANY_SIDES)
+from .mesh.simplicity import self_intersecting_cells
+from .parameters import (ALLOW, BAD_TENSION, BAD_TOPOLOGY, CROSSING, CROSSINGS, INTEGRATOR_SHIFT,
+                         LOG_FULL, MAX_EDGE, OK, TOO_MANY_SIDES)
 
 WORK_FIELDS = ("force", "half_force", "tension_rate", "cell_terms", "pos_prev",
                "tension_prev", "saved", "status", "candidates", "touched", "calls", "stage_pos",
@@ -113,31 +122,15 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end, chunks):
     log_limit = tissue.events.shape[0] - tissue.pos.shape[0] - 1
     done = 0
     stopped = OK
+    # the state a call starts from has had its T1 phase (the last call ended with it)
+    status = validate(tissue, geom, work, params, flags, chunks)
+    if status != OK:
+        return status, 0
     for s in range(nsteps):
         if scheme == ADAPTIVE and tissue.clock[0] >= t_end - 1e-12 * max(1.0, abs(t_end)):
             break
-        status = validate(tissue, geom, work, params, flags, chunks)
-        if status != OK:
-            if s > 0:
-                rollback(tissue, work)
-                return status, s - 1
-            return status, 0
         if work.status[NEEDS_WRAP]:
             wrap_vertices(tissue)
-        if flags & T1:
-            first_event = tissue.counters[COUNTER_EVENTS]
-            changes = t1.apply(tissue, geom, work, params, tissue.pos, chunks)
-            if changes < 0:
-                return BAD_TOPOLOGY, s
-            if changes > 0:
-                if not refresh_cell_rows(tissue, geom, first_event):
-                    return TOO_MANY_SIDES, s
-                refresh_fan_rows(tissue, geom, first_event)
-                status = refresh_after_events(tissue, tissue.pos, geom, first_event,
-                                              params[MAX_EDGE], (flags & NEED_SHAPE) != 0)
-                if status != OK:
-                    geom.diag[0] = status
-                    return status, s
         if scheme == EULER:
             evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.force,
                            work.tension_rate, chunks)
@@ -154,16 +147,59 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end, chunks):
                 status = fixed_rk_update(tissue, geom, work, params, flags, scheme, chunks)
             if status != OK:
                 return status, s
-        done = s + 1
-        if tissue.counters[COUNTER_EVENTS] > log_limit:
-            stopped = LOG_FULL
-            break
-    if done > 0:
         status = validate(tissue, geom, work, params, flags, chunks)
         if status != OK:
             rollback(tissue, work)
-            return status, done - 1
+            return status, s
+        done = s + 1
+        status = t1_phase(tissue, geom, work, params, flags, chunks)
+        if status != OK:
+            return status, done
+        if tissue.counters[COUNTER_EVENTS] > log_limit:
+            stopped = LOG_FULL
+            break
+    if done > 0 and params[CROSSINGS] != ALLOW and self_intersecting_cells(
+            geom.cell_edges, geom.sides, geom.edge, work.candidates) > 0:
+        geom.diag[0] = CROSSING
+        geom.diag[1] = work.candidates[0]
+        return CROSSING, done
     return stopped, done
+
+
+@kernel
+def finish_step(tissue, geom, work, params, flags, chunks):
+    """Geometry, wrap and T1 phase of the current state: what a step of the loop ends with.
+    For states written before steps ended so (version-1 checkpoints)."""
+    status = validate(tissue, geom, work, params, flags, chunks)
+    if status != OK:
+        return status
+    if work.status[NEEDS_WRAP]:
+        wrap_vertices(tissue)
+        status = validate(tissue, geom, work, params, flags, chunks)
+        if status != OK:
+            return status
+    return t1_phase(tissue, geom, work, params, flags, chunks)
+
+
+@inline_kernel
+def t1_phase(tissue, geom, work, params, flags, chunks):
+    """The T1 phase (scenes with ``t1``) and the geometry of what it changed. Returns a
+    status."""
+    if flags & T1:
+        first_event = tissue.counters[COUNTER_EVENTS]
+        changes = t1.apply(tissue, geom, work, params, tissue.pos, chunks)
+        if changes < 0:
+            return BAD_TOPOLOGY
+        if changes > 0:
+            if not refresh_cell_rows(tissue, geom, first_event):
+                return TOO_MANY_SIDES
+            refresh_fan_rows(tissue, geom, first_event)
+            status = refresh_after_events(tissue, tissue.pos, geom, first_event,
+                                          params[MAX_EDGE], (flags & NEED_SHAPE) != 0)
+            if status != OK:
+                geom.diag[0] = status
+                return status
+    return OK
 
 
 @kernel

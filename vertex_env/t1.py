@@ -20,7 +20,7 @@ from vertex_env._jit import kernel
 
 from .mesh.halfedge import (COUNTER_EVENTS, COUNTER_FREE_J, COUNTER_FREE_V, COUNTER_HOLDS,
                             COUNTER_STEP, EVENT_MERGE, EVENT_RESOLVE, ccw_next, edge_vector)
-from .parameters import DT, HOLD, L0, L_NEW, MAX_EDGE
+from .parameters import COLLAPSE, CROSSINGS, DT, HOLD, L0, L_NEW, MAX_EDGE
 from .geometry import refresh_around_vertex
 from .effects import CALL_T1_SCAN
 
@@ -257,16 +257,57 @@ def candidate_ok(tissue, geom, touched, step, j):
 
 
 @kernel
-def scan_candidates(alive, lengths, prev_length, l0, cand):
-    """Live junctions shorter than l0 and shorter than at the previous step, into ``cand``
-    sorted by length (ties by index: deterministic); every live junction remembers its length.
-    Plain arrays, so the loop over all junctions reads no tuple fields. Returns the count."""
+def fan_reversed(tissue, v):
+    """True if the edges leaving ``v`` turn round it clockwise in the order the topology says
+    is counter-clockwise: their counter-clockwise gaps add up to more than one turn. That
+    happens only when a junction at ``v`` has passed through zero length within one step."""
+    h0 = tissue.vertex_he[v]
+    ax, ay = edge_vector(tissue, h0)
+    a0x = ax
+    a0y = ay
+    total = 0.0
+    h = h0
+    while True:
+        h = ccw_next(tissue, h)
+        if h == h0:
+            bx = a0x
+            by = a0y
+        else:
+            bx, by = edge_vector(tissue, h)
+        gap = np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
+        if gap < 0.0:
+            gap += 2.0 * np.pi
+        total += gap
+        ax = bx
+        ay = by
+        if h == h0:
+            break
+    return total > 3.0 * np.pi
+
+
+@kernel
+def junction_inverted(tissue, j):
+    """Junction ``j`` has turned inside out at one of its ends: it shrank through zero within
+    one step, or (short as it is) folded over a neighbouring junction. Either way its cells
+    now cross, and its length alone (which may grow again) hides that it collapsed."""
+    return fan_reversed(tissue, tissue.he_origin[2 * j]) or \
+        fan_reversed(tissue, tissue.he_origin[2 * j + 1])
+
+
+@kernel
+def scan_candidates(alive, lengths, prev_length, l0, cand, tissue, offset):
+    """Live junctions shorter than l0 and shrinking, into ``cand`` sorted by length (ties by
+    index: deterministic); every live junction remembers its length. Shrinking means shorter
+    than at the previous step, or inverted (shrunk through zero within the step: the length
+    grows again, but the junction collapsed, which the rule asks about; ``junction_inverted``).
+    The arrays are slices starting at junction ``offset`` of ``tissue``; the loop reads no
+    tuple field except in the rare inverted test. Returns the count."""
     n = 0
     for j in range(alive.shape[0]):
         if alive[j] == 0:
             continue
         length = lengths[j]
-        if length < l0 and length < prev_length[j]:
+        if length < l0 and (length < prev_length[j] or junction_inverted(tissue, offset + j)):
             insert_by_length(cand, n, j, lengths)
             n += 1
         prev_length[j] = length
@@ -283,6 +324,59 @@ def insert_by_length(cand, n, j, lengths):
         cand[k] = cand[k - 1]
         k -= 1
     cand[k] = j
+
+
+@kernel
+def out_vector(edge, h):
+    """Vector of half-edge ``h`` from the per-junction edges (junction j holds 2j's vector)."""
+    j = h >> 1
+    if h & 1:
+        return -edge[j, 0], -edge[j, 1]
+    return edge[j, 0], edge[j, 1]
+
+
+@kernel
+def add_folded_vertices(tissue, geom, cand, n):
+    """Add to the sorted candidates ``cand[:n]`` the shortest junction of every three-fold
+    vertex whose fan has turned round (its edges are met clockwise in the order the topology
+    says is counter-clockwise: at least two of its three corners are reflex). A cell corner
+    there has swept through zero angle, an edge folding over its neighbour: the cells cross,
+    and collapsing the vertex's shortest junction is the topological change that undoes it.
+    The ``crossings="collapse"`` policy; a pass over every vertex. Returns the new count."""
+    fans = geom.vertex_fans
+    edge = geom.edge
+    for v in range(fans.shape[0]):
+        ha = fans[v, 0]
+        if ha < 0 or fans[v, 3] >= 0:
+            continue  # a free slot, or four-fold (held: it resolves by itself)
+        hb = ccw_next(tissue, ha)
+        hc = ccw_next(tissue, hb)
+        ax, ay = out_vector(edge, ha)
+        bx, by = out_vector(edge, hb)
+        cx, cy = out_vector(edge, hc)
+        left = 0
+        if ax * by - ay * bx > 0.0:
+            left += 1
+        if bx * cy - by * cx > 0.0:
+            left += 1
+        if cx * ay - cy * ax > 0.0:
+            left += 1
+        if left >= 2:
+            continue
+        j = ha >> 1
+        if geom.length[hb >> 1] < geom.length[j]:
+            j = hb >> 1
+        if geom.length[hc >> 1] < geom.length[j]:
+            j = hc >> 1
+        known = False
+        for m in range(n):
+            if cand[m] == j:
+                known = True
+                break
+        if not known:
+            insert_by_length(cand, n, j, geom.length)
+            n += 1
+    return n
 
 
 @kernel
@@ -321,11 +415,13 @@ def apply(tissue, geom, work, params, pos, chunks):
     if chunks is not None:
         n = parallel.scan_chunks(tissue.junction_alive, geom.length, tissue.prev_length, l0,
                                  work.chunk_candidates, work.chunk_counts, work.candidates,
-                                 parallel.n_chunks(tissue.junction_alive.shape[0], chunks))
+                                 parallel.n_chunks(tissue.junction_alive.shape[0], chunks), tissue)
     else:
         n = scan_candidates(tissue.junction_alive, geom.length, tissue.prev_length, l0,
-                            work.candidates)
+                            work.candidates, tissue, 0)
     cand = work.candidates
+    if params[CROSSINGS] == COLLAPSE:
+        n = add_folded_vertices(tissue, geom, cand, n)
     # 3. merge shortest first
     for m in range(n):
         j = cand[m]

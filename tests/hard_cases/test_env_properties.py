@@ -28,7 +28,8 @@ def test_random_actions_keep_everything_finite(env_id, seed, p0, data, low, high
                           np.float32).reshape(2, 2)
         obs, reward, terminated, truncated, info = env.step(action)
         assert all_finite(obs) and np.isfinite(reward)
-        env.unwrapped.sim.check()
+        # a failed episode keeps the state the failure left, whose cells may cross
+        env.unwrapped.sim.check(simple=info.get("failure") is None)
         if info.get("failure") is not None:
             assert terminated and isinstance(info["failure"], str) and info["failure"]
         if terminated or truncated:

@@ -46,9 +46,9 @@ def test_save_load_mid_hold_resumes_bit_identically(tmp_path, hold_phase):
 
 def test_save_load_save_chain(tmp_path):
     """Three restarts along one run equal the uninterrupted run."""
-    ref = Simulation(scene(8, 8, seed=4, **ACTIVE))
+    ref = Simulation(scene(8, 8, seed=4, crossings="allow", **ACTIVE))
     ref.step(2400)
-    sim = Simulation(scene(8, 8, seed=4, **ACTIVE))
+    sim = Simulation(scene(8, 8, seed=4, crossings="allow", **ACTIVE))
     for k in range(3):
         sim.step(800)
         sim = Simulation.load(sim.save(tmp_path / f"part{k}.npz"))

@@ -89,9 +89,9 @@ def test_a_four_fold_vertex_from_input_is_resolved_after_the_hold():
     V, C, box = _lattice()
     V1, C1, a = collapse_edge(V, C, box, 0, 5)
     sim = Simulation.from_cells(V1, C1, box, Scene(nx=4, ny=4, zeta=0.0))
-    sim.step(3)
+    sim.step(2)  # t = 0.02: still held (the hold is 0.03)
     assert degrees(sim)[a] == 4
-    sim.step(1)
+    sim.step(1)  # t = 0.03: the step that reaches the release time ends with the resolution
     sim.check()
     assert np.all(degrees(sim)[sim.vertex_alive] == 3)
 
@@ -153,7 +153,17 @@ def test_rejects_a_vertex_of_degree_five():
     _rejects(V2, C2, box, rf"vertex {a2}\b", "5 junctions")
 
 
-@pytest.mark.parametrize("bad", ["short", "range", "repeat", "unused", "nan", "box"])
+def test_a_vertex_no_cell_names_is_a_free_slot():
+    """Rows no cell names (the simulator's export has them during a four-fold hold) are kept
+    as free slots: indices are preserved, and the extra row is not a vertex of the tissue."""
+    V, C, box = _lattice()
+    sim = Simulation.from_cells(np.vstack([V, [[0.1, 0.1]]]), C, box, SCENE)
+    assert sim.vertex_alive.tolist() == [True] * len(V) + [False]
+    assert np.array_equal(sim.vertices[: len(V)], Simulation.from_cells(V, C, box, SCENE).vertices)
+    sim.check()
+
+
+@pytest.mark.parametrize("bad", ["short", "range", "repeat", "nan", "box"])
 def test_rejects_malformed_input(bad):
     V, C, box = _lattice()
     if bad == "short":
@@ -165,8 +175,6 @@ def test_rejects_malformed_input(bad):
     elif bad == "repeat":
         C[2][3] = C[2][0]
         _rejects(V, C, box, r"\bcell 2\b", "twice")
-    elif bad == "unused":
-        _rejects(np.vstack([V, [[0.1, 0.1]]]), C, box, rf"vertex {len(V)}\b")
     elif bad == "nan":
         V = V.copy()
         V[4, 1] = np.nan

@@ -52,8 +52,9 @@ def test_one_t1_and_its_four_fold_hold_step_by_step():
     hold_steps = round(sc.hold / sc.dt)
     assert hold_steps == 3
 
-    # shrink until the rule fires; the merge must come exactly one call after the first
-    # observation below l0 that is shorter than the one before
+    # shrink until the rule fires: a step ends with its T1 phase, so the merge comes in the
+    # very step whose update takes the junction below l0 (shrinking); every state a call
+    # left before that had it at l0 or longer
     history = [lengths(sim)[j]]
     while sim.junction_alive[j]:
         gamma_before = sim.tensions
@@ -63,17 +64,15 @@ def test_one_t1_and_its_four_fold_hold_step_by_step():
         if sim.junction_alive[j]:
             history.append(lengths(sim)[j])
             assert len(_merge_events(sim)) == 0
-    trigger = next(k for k in range(1, len(history))
-                   if history[k] < L0 and history[k] < history[k - 1])
-    assert trigger == len(history) - 1, f"merged one step late or early: {history}"
+    assert min(history) >= L0 and np.all(np.diff(history) < 0), np.round(history, 5)
     merge_step = sim.steps  # the call that merged
-    assert merge_step == trigger + 1
-    # lengths 0.030, 0.028, ..., 0.0103, 0.0073: the 10th call merges (scan of t = 0.09)
-    assert merge_step == 10, np.round(history, 5)
+    assert merge_step == len(history)
+    # lengths 0.030, 0.028, ..., 0.0103, then 0.0073 in the 9th step, which merges (t = 0.09)
+    assert merge_step == 9, np.round(history, 5)
 
     ev = sim.t1_events
     assert len(ev) == 1
-    assert ev["time"][0] == pytest.approx(trigger * sc.dt, abs=1e-12)
+    assert ev["time"][0] == pytest.approx(merge_step * sc.dt, abs=1e-12)
     assert ev["junction"][0] == j
     assert set(ev["cells_lost"][0]) == lost and set(ev["cells_gained"][0]) == gained
     v = int(ev["vertex"][0])
@@ -116,10 +115,10 @@ def test_one_t1_and_its_four_fold_hold_step_by_step():
     assert list(shared_junctions(sim, g1, g2)) == [k]
     assert set(sim.junction_cells()[k]) == gained
     assert v in sim.junctions()[k]
-    # new junction: tension 0 (zeta = 0 keeps it there) and about l' long after one Euler step
+    # new junction: tension 0 and exactly l' long (the resolution ends the step)
     assert sim.tensions[k] == 0.0
     L = lengths(sim)[k]
-    assert 0.0 < L < 0.5 * L0, L
+    assert L == pytest.approx(sc.l_new, rel=1e-9), L
     # net side changes -1, -1, +1, +1
     s = sides(sim)
     for c in range(len(s)):
@@ -217,7 +216,12 @@ def test_t1_transition_at_tiny_dt_gives_the_exact_new_junction():
 
 # ---------------------------------------------------------------------------- the rule's conditions
 def _lattice_sim(nx=4, ny=4, **kw):
+    """The regular lattice, stepped with dt = 1e-4 (hold = 3 steps): a position written
+    between calls is moved by one update before the step's T1 phase sees it, and at this dt
+    that update is too small to undo the staging (at dt = 0.01 a junction staged at l0/2
+    relaxes back past l0 in one step)."""
     V, C, box = hexagonal_lattice(nx, ny)
+    kw = {"dt": 1e-4, "hold": 3e-4, **kw}
     return Simulation.from_cells(V, C, box, Scene(nx=nx, ny=ny, p0=3.6, zeta=0.0, **kw))
 
 
@@ -298,8 +302,13 @@ def test_a_junction_touching_a_four_fold_vertex_cannot_t1():
 
 
 def test_the_junction_of_a_three_sided_cell_does_not_t1():
+    """Only area elasticity and the T1 rule act, at dt = 1e-4 (see ``_lattice_sim``): staged
+    shapes then barely move; l' = 2 l0, so a new junction that shrinks a little is no candidate
+    (with l' < l0 any shrinking makes it one at once: T1 flicker)."""
     V, C, box = hexagonal_lattice(6, 6)
-    sim = Simulation.from_cells(V, C, box, Scene(nx=6, ny=6, p0=3.6, zeta=0.0))
+    sim = Simulation.from_cells(V, C, box, Scene(nx=6, ny=6, p0=3.6, zeta=0.0, dt=1e-4,
+                                                 hold=3e-4, l_new=2 * L0,
+                                                 effects=("area", "t1")))
     X = 14
     J, JC = sim.junctions(), sim.junction_cells()
     ring = list(sim.cells()[X])

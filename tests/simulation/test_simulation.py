@@ -271,8 +271,8 @@ def test_instability_raises_and_keeps_the_last_good_state():
     e = info.value
     assert e.step == sim.steps and e.time == pytest.approx(sim.t) and 0 < e.step < 2000
     assert len(e.cells) > 0 and "dt" in str(e)
-    sim.check()  # a valid tissue, not the broken one
-    ref = Simulation(sc)
+    sim.check(simple=False)  # a valid tiling, not the broken one (its cells may cross: the
+    ref = Simulation(sc)     # call went through such states; the message then names them)
     ref.step(e.step)
     assert np.allclose(sim.vertices, ref.vertices, rtol=0, atol=1e-12)
     assert np.allclose(sim.tensions, ref.tensions, rtol=0, atol=1e-15)

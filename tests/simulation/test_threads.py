@@ -24,7 +24,8 @@ def _same(a, b):
 @pytest.mark.parametrize("scene", [
     dict(nx=12, ny=12, p0=3.6, zeta=-0.3, seed=3),                      # active, many T1s
     dict(nx=8, ny=8, p0=3.9, zeta=0.0, seed=1, effects=("area", "perimeter", "t1")),  # passive
-    dict(nx=8, ny=8, zeta=-0.3, seed=2, effects=("area", "perimeter", "shape_tension")),  # no T1
+    dict(nx=8, ny=8, zeta=-0.3, seed=2, effects=("area", "perimeter", "shape_tension"),
+         crossings="allow"),  # no T1 (so nothing undoes a fold: crossings allowed)
     dict(nx=8, ny=8, p0=3.6, zeta=-0.3, seed=4, integrator="heun"),
     dict(nx=6, ny=6, p0=3.6, zeta=-0.3, seed=6, integrator="rk4"),
     dict(nx=6, ny=6, p0=3.6, zeta=-0.3, seed=7, integrator="adaptive", dt=0.05, tolerance=1e-5),
@@ -35,7 +36,7 @@ def test_threaded_run_is_bit_identical(scene):
         serial.run(5.0)
         threaded.run(5.0)
         _same(serial, threaded)
-    threaded.check()
+    threaded.check(simple=threaded.scene.crossings != "allow")
     assert np.any(threaded.kernel_state.work.half_force != 0)  # the threaded pushes ran
     assert serial.kernel_state.work.half_force.size == 0
     if "t1" in serial.scene.effects and scene.get("p0") == 3.6:
@@ -65,7 +66,7 @@ def test_threaded_failure_names_the_same_offender():
         with pytest.raises(ve.NumericalInstabilityError) as info:
             sim.step(200)
         errors.append((str(info.value), sim.steps, sim.tissue.pos.copy()))
-        sim.check()
+        sim.check(simple=False)  # the last good state: its cells may cross (the error says)
     assert errors[0][0] == errors[1][0] and errors[0][1] == errors[1][1]
     assert np.array_equal(errors[0][2], errors[1][2])
 

@@ -174,11 +174,16 @@ def from_polygons(vertices, cells, box) -> Tissue:
     tissue.junction_alive[:nj] = 1
     tissue.pos[:nv] = pos
 
+    # rows no cell names are free slots (the simulator's own export has them while a
+    # four-fold vertex is held: the slot its merge freed), so indices survive a round trip
     used = np.zeros(nv, bool)
     used[tissue.he_origin[: 2 * nj]] = True
-    if not used.all():
-        raise InvalidTilingError(f"vertex {int(np.flatnonzero(~used)[0])} belongs to no cell")
-    for v in range(nv):
+    unused = np.flatnonzero(~used)
+    n_free = tissue.counters[COUNTER_FREE_V]
+    tissue.free_vertices[n_free: n_free + len(unused)] = unused
+    tissue.counters[COUNTER_FREE_V] = n_free + len(unused)
+    tissue.pos[unused] = 0.0
+    for v in np.flatnonzero(used):
         degree = vertex_degree(tissue, v)
         if degree != outgoing[v]:
             raise InvalidTilingError(
@@ -186,9 +191,11 @@ def from_polygons(vertices, cells, box) -> Tissue:
                 "cells there)")
         if degree not in (3, 4):
             raise InvalidTilingError(f"vertex {v} has {degree} junctions; only 3 or 4 are supported")
-    if nv - nj + nc != 0:
+    nv_used = int(used.sum())
+    if nv_used - nj + nc != 0:
         raise InvalidTilingError(
-            f"V - E + F = {nv - nj + nc} (V={nv}, E={nj}, F={nc}); a tiling of the torus gives 0")
+            f"V - E + F = {nv_used - nj + nc} (V={nv_used}, E={nj}, F={nc}); a tiling of the "
+            "torus gives 0")
     wrap_vertices(tissue)
     return tissue
 
