@@ -73,6 +73,27 @@ class MSDRecorder:
         self._msd.append(value)
         return value
 
+    def state(self) -> dict:
+        """Plain arrays from which ``from_state`` rebuilds this recorder exactly (checkpoints)."""
+        if self._origin is None:
+            raise ValueError("no record yet")
+        return dict(origin=self._origin.copy(), previous=self._previous.copy(),
+                    unwrapped=self.unwrapped.copy(), times=self.times, msd=self.msd,
+                    subtract_drift=np.array(self.subtract_drift))
+
+    @classmethod
+    def from_state(cls, state: dict) -> "MSDRecorder":
+        """The recorder that ``state()`` described; its next ``record`` continues bit for bit."""
+        rec = cls(subtract_drift=bool(state["subtract_drift"]))
+        rec._origin = np.array(state["origin"], float)
+        rec._previous = np.array(state["previous"], float)
+        rec.unwrapped = np.array(state["unwrapped"], float)
+        if not rec._origin.shape == rec._previous.shape == rec.unwrapped.shape:
+            raise ValueError("MSDRecorder state: origin, previous, unwrapped differ in shape")
+        rec._times = [float(t) for t in state["times"]]
+        rec._msd = [float(m) for m in state["msd"]]
+        return rec
+
     @property
     def times(self) -> np.ndarray:
         return np.array(self._times)

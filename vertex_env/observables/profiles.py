@@ -149,6 +149,32 @@ class DefectProfiles:
         self.n_defects += len(plus)
         return len(plus)
 
+    def sums(self) -> dict:
+        """The accumulated sums as plain arrays (``from_sums`` rebuilds the accumulator): per bin
+        ``cells`` (count, area, q, kappa), ``sides`` (n-sided cell counts, n = 0..16),
+        ``junctions`` (count, phi, gamma, phi^2, gamma^2, phi*gamma); ``n_defects``,
+        ``n_snapshots``. Stored, they let runs of many processes be pooled exactly."""
+        if self._cells is None:
+            raise ValueError("no snapshot added yet")
+        return dict(cells=self._cells.copy(), sides=self._sides.copy(),
+                    junctions=self._junctions.copy(), n_defects=int(self.n_defects),
+                    n_snapshots=int(self.n_snapshots))
+
+    @classmethod
+    def from_sums(cls, sums: dict, dr: float, r_max: float,
+                  kinds=("vortex", "aster")) -> "DefectProfiles":
+        """An accumulator holding ``sums`` (as ``sums()`` returns them)."""
+        acc = cls(dr=dr, r_max=r_max, kinds=kinds)
+        for key, attr in (("cells", "_cells"), ("sides", "_sides"), ("junctions", "_junctions")):
+            value = np.array(sums[key], float)
+            if value.shape != getattr(acc, attr).shape:
+                raise ValueError(f"sums[{key!r}] has shape {value.shape}, the bins of dr = "
+                                 f"{dr:g}, r_max = {r_max:g} need {getattr(acc, attr).shape}")
+            setattr(acc, attr, value)
+        acc.n_defects = int(sums["n_defects"])
+        acc.n_snapshots = int(sums["n_snapshots"])
+        return acc
+
     def merge(self, other: "DefectProfiles") -> "DefectProfiles":
         """Add another accumulator's sums (same dr and r_max) into this one."""
         if other._cells is None:

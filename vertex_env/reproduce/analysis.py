@@ -1,37 +1,39 @@
-"""Numbers from the stored runs: averages over runs, pooled profiles, the phase grid, zeta_c.
+"""Numbers from the stored runs: means over runs with intervals, the arrest test, pooled
+profiles with error bars over defects, the zeta_c(p0) scan.
 
-Everything here reads ``store.RunData`` (the HDF5 contents) and nothing else.
+Everything here reads ``store.RunData`` (the HDF5 contents) and nothing else. Intervals over
+runs are 95 % Student-t intervals of the mean (``t95``); profile error bars are jackknife
+standard errors over the pooled +1 defects.
 """
 from __future__ import annotations
 
+import math
+import warnings
+
 import numpy as np
 
-from ..observables.profiles import correlation_from_moments
+from ..observables.profiles import DefectProfiles, correlation_from_moments
+from .store import by_label, read_runs
 
-from .store import read_runs
+_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+         2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+         2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
 
 
-def mean_series(runs, key):
-    """(t, (mean, standard error)) of a record over runs; a run that stopped early counts
-    only where it has data."""
-    n = max(len(r.records["time"]) for r in runs)
-    longest = max(runs, key=lambda r: len(r.records["time"]))
-    t = np.asarray(longest.records["time"], float)
-    data = np.full((len(runs), n), np.nan)
-    for i, r in enumerate(runs):
-        v = np.asarray(r.records[key], float)
-        data[i, :len(v)] = v
-    with np.errstate(invalid="ignore"), _quiet():
-        mean = np.nanmean(data, axis=0)
-        count = np.sum(np.isfinite(data), axis=0)
-        sem = np.nanstd(data, axis=0) / np.sqrt(np.maximum(count, 1))
-    return t, (mean, np.where(count > 1, sem, 0.0))
+def t95(n: int) -> float:
+    """The 97.5 % quantile of Student's t with n - 1 degrees of freedom (NaN for n < 2): the
+    half-width of a 95 % interval of a mean of n values is t95(n) * standard error."""
+    df = int(n) - 1
+    if df < 1:
+        return float("nan")
+    if df <= len(_T975):
+        return _T975[df - 1]
+    z = 1.959964  # Cornish-Fisher expansion: within 1e-4 of the exact quantile for df > 30
+    return z + (z ** 3 + z) / (4 * df) + (5 * z ** 5 + 16 * z ** 3 + 3 * z) / (96 * df ** 2)
 
 
 class _quiet:
     def __enter__(self):
-        import warnings
-
         self._w = warnings.catch_warnings()
         self._w.__enter__()
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -40,103 +42,246 @@ class _quiet:
         self._w.__exit__(*exc)
 
 
+def mean_interval(values) -> tuple:
+    """(mean, half-width of its 95 % interval, n) of the finite ``values``."""
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    if len(v) == 0:
+        return float("nan"), float("nan"), 0
+    if len(v) == 1:
+        return float(v[0]), float("nan"), 1
+    return float(v.mean()), float(t95(len(v)) * v.std(ddof=1) / math.sqrt(len(v))), len(v)
+
+
+def series_matrix(runs, key):
+    """(steps, times, data (runs, steps)): the record ``key`` of every run on the union of
+    their record steps, NaN where a run has no record (it stopped earlier, or its grid lacks
+    the step)."""
+    steps = np.unique(np.concatenate([r.records["step"] for r in runs]))
+    times = np.full(len(steps), np.nan)
+    data = np.full((len(runs), len(steps)), np.nan)
+    for i, r in enumerate(runs):
+        idx = np.searchsorted(steps, r.records["step"])
+        data[i, idx] = np.asarray(r.records[key], float)
+        times[idx] = r.records["time"]
+    return steps, times, data
+
+
+def mean_series(runs, key):
+    """(t, mean, half-width of the 95 % interval over runs, number of runs) of a record; a run
+    that stopped early counts only where it has data."""
+    _, t, data = series_matrix(runs, key)
+    with _quiet():
+        count = np.sum(np.isfinite(data), axis=0)
+        mean = np.nanmean(data, axis=0)
+        sd = np.nanstd(data, axis=0, ddof=1) if len(runs) > 1 else np.full(len(t), np.nan)
+        half = np.array([t95(c) for c in count]) * sd / np.sqrt(np.maximum(count, 1))
+    return t, mean, np.where(count > 1, half, np.nan), count
+
+
 def value_at(run, key, time):
     """The record ``key`` of ``run`` at the record time nearest to ``time``."""
     t = run.records["time"]
     return run.records[key][int(np.argmin(np.abs(t - time)))]
 
 
-def pick_defect(runs):
-    """(run, snapshot, defect) for the +1 defect with the most vortex-like alignment in the
-    earliest snapshot of the runs (vortices preferred over asters); None if there is none."""
+def msd_slope(run, t_lo: float, t_hi: float) -> float:
+    """Least-squares slope of log MSD against log t over the records with t_lo <= t <= t_hi
+    (NaN with fewer than 3 such records or a non-positive MSD): 1 is diffusive, 2 ballistic,
+    0 arrested."""
+    t = np.asarray(run.records["time"], float)
+    m = np.asarray(run.records["msd"], float)
+    sel = (t >= t_lo * (1 - 1e-12)) & (t <= t_hi * (1 + 1e-12)) & (m > 0)
+    if np.count_nonzero(sel) < 3:
+        return float("nan")
+    return float(np.polyfit(np.log(t[sel]), np.log(m[sel]), 1)[0])
+
+
+def arrest_test(runs, t_end: float | None = None) -> dict:
+    """The MSD log-log slope over the last decade of time, [t_end / 10, t_end], of every run,
+    and its mean with a 95 % interval over the runs. ``t_end``: the latest time every run
+    reached (by default)."""
+    if t_end is None:
+        t_end = min(float(r.records["time"][-1]) for r in runs)
+    slopes = np.array([msd_slope(r, t_end / 10.0, t_end) for r in runs])
+    mean, half, n = mean_interval(slopes)
+    return dict(t_lo=t_end / 10.0, t_hi=t_end, slopes=slopes, mean=mean, half=half, n=n)
+
+
+def pick_defect(run, step=None):
+    """(snapshot, defect) for the +1 defect with the most vortex-like alignment in the
+    snapshot at ``step`` (the run's earliest by default) of one run (vortices before asters);
+    None if there is none."""
+    if not run.snapshot_steps:
+        return None
+    snap = run.snapshot(run.snapshot_steps[0] if step is None else step)
+    table = snap["defects"]
     best = None
-    for run in runs:
-        if not run.snapshot_steps:
-            continue
-        snap = run.snapshot(run.snapshot_steps[0])
-        table = snap["defects"]
-        for row in table[table["charge"] == 1.0]:
-            key = (0 if row["kind"] == 1 else 1, float(row["alignment"]))
-            if best is None or key < best[0]:
-                best = (key, run, snap, {n: row[n] for n in table.dtype.names})
-    return None if best is None else best[1:]
+    for row in table[table["charge"] == 1.0]:
+        key = (0 if row["kind"] == 1 else 1, float(row["alignment"]))
+        if best is None or key < best[0]:
+            best = (key, {n: row[n] for n in table.dtype.names})
+    return None if best is None else (snap, best[1])
+
+
+# --------------------------------------------------------------------------- profiles
+def _profile_values(cells, sides, junctions, n_def, annulus):
+    """area, q, kappa, f (17, nbin), C from sums; the leading axes of the sums broadcast."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n = cells[..., 0]
+        area, q, kappa = (cells[..., k] / n for k in (1, 2, 3))
+        f = np.moveaxis(sides / annulus[:, None], -1, -2) / np.asarray(n_def)[..., None, None]
+        c = correlation_from_moments(junctions.reshape(-1, 6)).reshape(n.shape)
+    return area, q, kappa, f, c
+
+
+def _jackknife(loo):
+    """Jackknife standard error over the first axis of leave-one-out values (NaN-aware)."""
+    with _quiet():
+        n = np.sum(np.isfinite(loo), axis=0)
+        mean = np.nanmean(loo, axis=0)
+        var = np.nansum((loo - mean) ** 2, axis=0) * (n - 1) / np.maximum(n, 1)
+    return np.where(n >= 2, np.sqrt(var), np.nan)
 
 
 def pool_profiles(runs) -> dict:
-    """{step: pooled profile} over runs: cell means weighted by their pair counts, f_n by the
-    number of defects, C_phi_gamma from the pooled junction moments (exact)."""
+    """{step: pooled profile} over runs, through ``observables.DefectProfiles`` (``from_sums``
+    and ``merge``): exact pooled means, f_n and C_phi,gamma, with jackknife standard errors
+    over the pooled defects (``<key>_err``) and the number of defects with a cell in each bin
+    (``defects_in_bin``)."""
     out = {}
     steps = sorted({s for r in runs for s in r.profile_steps})
     for step in steps:
         parts = [r.profile(step) for r in runs if step in r.profile_steps]
-        edges = parts[0]["r_edges"]
-        counts = sum(np.asarray(p["cell_counts"], float) for p in parts)
-        nd = sum(int(p["n_defects"]) for p in parts)
-        pooled = dict(r_edges=edges, r=0.5 * (edges[1:] + edges[:-1]), cell_counts=counts,
-                      n_defects=nd, time=float(parts[0]["time"]), n_runs=len(parts))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            for key in ("area", "q", "kappa"):
-                s = sum(np.nan_to_num(np.asarray(p[key], float)) * p["cell_counts"]
-                        for p in parts)
-                pooled[key] = np.where(counts > 0, s / counts, np.nan)
-            f = sum(np.asarray(p["f"], float) * int(p["n_defects"]) for p in parts)
-            f = f / nd if nd else np.full_like(f, np.nan)
-            pooled["f"] = {n: f[n] for n in range(f.shape[0])}
-            m = sum(np.asarray(p["junction_moments"], float) for p in parts)
-            pooled["C_phi_gamma"] = correlation_from_moments(m)
-            pooled["junction_counts"] = m[:, 0]
+        first = parts[0]
+        dr, r_max = float(first["dr"]), float(first["r_max"])
+        acc = None
+        for p in parts:
+            one = DefectProfiles.from_sums(
+                dict(cells=p["cell_sums"], sides=p["side_counts"], junctions=p["junction_moments"],
+                     n_defects=int(p["n_defects"]), n_snapshots=1), dr=dr, r_max=r_max)
+            acc = one if acc is None else acc.merge(one)
+        res = acc.result()
+        edges = res.r_edges
+        annulus = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
+        pooled = dict(r_edges=edges, r=res.r, area=res.area, q=res.q, kappa=res.kappa,
+                      f=res.f, C_phi_gamma=res.C_phi_gamma, cell_counts=res.cell_counts,
+                      junction_counts=res.junction_counts, n_defects=res.n_defects,
+                      time=float(first["time"]), n_runs=len(parts), dr=dr)
+        per_c = np.concatenate([p["defect_cell_sums"] for p in parts])
+        per_s = np.concatenate([p["defect_side_counts"] for p in parts])
+        per_j = np.concatenate([p["defect_junction_moments"] for p in parts])
+        nd = len(per_c)
+        pooled["defects_in_bin"] = (np.count_nonzero(per_c[..., 0] > 0, axis=0)
+                                    if nd else np.zeros(len(annulus), np.int64))
+        sums = acc.sums()
+        if nd >= 2:
+            loo = _profile_values(sums["cells"][None] - per_c, sums["sides"][None] - per_s,
+                                  sums["junctions"][None] - per_j, np.full(nd, nd - 1.0),
+                                  annulus)
+            for key, values in zip(("area", "q", "kappa", "f", "C_phi_gamma"), loo):
+                err = _jackknife(values)
+                pooled[f"{key}_err"] = ({n: err[n] for n in range(err.shape[0])}
+                                        if key == "f" else err)
+        else:
+            for key in ("area", "q", "kappa", "C_phi_gamma"):
+                pooled[f"{key}_err"] = np.full(len(annulus), np.nan)
+            pooled["f_err"] = {n: np.full(len(annulus), np.nan) for n in res.f}
         out[step] = pooled
     return out
 
 
 def tissue_means(runs, step) -> dict:
-    """Tissue-wide references at a step: mean area (box area / cells = 1), <q>, side fractions."""
-    q, f = [], []
+    """Tissue-wide references at a step: mean area (box area / cells = 1), <q>, <kappa>, side
+    fractions."""
+    q, k, f = [], [], []
     for r in runs:
         i = np.flatnonzero(r.records["step"] == step)
         if len(i):
             q.append(r.records["mean_q"][i[0]])
+            k.append(r.records["mean_kappa"][i[0]])
             f.append(r.records["side_fraction"][i[0]])
     return dict(area=1.0, mean_q=float(np.mean(q)) if q else np.nan,
+                mean_kappa=float(np.mean(k)) if k else np.nan,
                 side_fraction=np.mean(f, axis=0) if f else None)
 
 
-def phase_grid(path) -> dict:
-    """Means over seeds at the end of every sweep run, on the (p0, zeta) grid, and zeta_c(p0).
+# --------------------------------------------------------------------------- zeta_c(p0)
+def onset_times(t_end: float) -> list:
+    """The times at which the scan reports zeta_c: 100, 300, 1000, 3000, ... up to t_end, and
+    t_end."""
+    marks = [m * 10.0 ** k for k in range(1, 7) for m in (1.0, 3.0)]
+    return sorted({m for m in marks if m < t_end * (1 - 1e-9)} | {float(t_end)})
 
-    zeta_c(p0): scanning zeta from its largest value down, the midpoint between the last zeta
-    at which no run had a T1 by the measuring time and the first at which one had. NaN if T1s
-    occur already at the largest zeta or never.
+
+def zetac_scan(path, times=None) -> dict:
+    """The zeta_c(p0) scan: grids over p0 x zeta (means over seeds at the common end time)
+    and zeta_c(p0) with an interval at several times.
+
+    zeta_c of one seed at time t: scanning zeta from its largest value down, the midpoint
+    between the last zeta at which that seed had no T1 by t and the first at which it had one
+    (the bracket). zeta_c(p0, t) is the mean of the seeds' midpoints; its interval runs from
+    the lowest to the highest bracket end over the seeds, so it holds both the grid's
+    resolution and the spread of the seeds. NaN (with ``zeta_c_status`` "above" or "below")
+    when no seed has its onset inside the grid.
     """
     runs = read_runs(path)
     p0 = np.array(sorted({round(r.scene["p0"], 6) for r in runs}))
     zeta = np.array(sorted({round(r.scene["zeta"], 6) for r in runs}, reverse=True))
-    shape = (len(p0), len(zeta))
-    acc = {k: [[[] for _ in zeta] for _ in p0] for k in ("non_hex", "S", "t1_count", "msd",
-                                                          "n_plus1", "mean_q", "mean_kappa")}
-    t_end = []
+    seeds = sorted({int(r.scene["seed"]) for r in runs})
+    t_end = min(float(r.records["time"][-1]) for r in runs)
+    times = onset_times(t_end) if times is None else sorted(float(t) for t in times)
+    first = np.full((len(p0), len(zeta), len(seeds)), np.nan)  # time of the first T1
+    keys = ("non_hex", "S", "mean_kappa", "order_kappa", "t1_count", "n_plus1", "msd")
+    grids = {k: np.full((len(p0), len(zeta), len(seeds)), np.nan) for k in keys}
     for r in runs:
         i = int(np.searchsorted(p0, round(r.scene["p0"], 6)))
         j = int(np.flatnonzero(zeta == round(r.scene["zeta"], 6))[0])
-        rec = r.records
-        acc["non_hex"][i][j].append(1.0 - rec["side_fraction"][-1][6])
-        for k in ("S", "t1_count", "msd", "n_plus1", "mean_q", "mean_kappa"):
-            acc[k][i][j].append(float(rec[k][-1]) if k in rec else np.nan)
-        t_end.append(float(rec["time"][-1]))
-    out = dict(p0=p0, zeta=zeta, t=max(t_end), seeds=max(len(v) for row in acc["S"] for v in row))
-    for k, table in acc.items():
-        grid = np.full(shape, np.nan)
+        s = seeds.index(int(r.scene["seed"]))
+        t1 = np.asarray(r.records["t1_first"], float)
+        done = np.isfinite(t1)
+        first[i, j, s] = t1[done][0] if done.any() else np.inf
+        k_end = int(np.argmin(np.abs(r.records["time"] - t_end)))
+        for key in keys:
+            if key == "non_hex":
+                grids[key][i, j, s] = 1.0 - r.records["side_fraction"][k_end][6]
+            else:
+                grids[key][i, j, s] = float(r.records[key][k_end])
+    out = dict(p0=p0, zeta=zeta, seeds=seeds, t=t_end, times=np.array(times), first_t1=first)
+    with _quiet():
+        for key, g in grids.items():
+            out[key] = np.nanmean(g, axis=2)
+    out["any_t1"] = np.any(first <= t_end, axis=2)
+    zc = np.full((len(times), len(p0)), np.nan)
+    lo = np.full_like(zc, np.nan)
+    hi = np.full_like(zc, np.nan)
+    status = np.full(zc.shape, "", dtype=object)
+    n_used = np.zeros(zc.shape, np.int64)
+    for a, t in enumerate(times):
         for i in range(len(p0)):
-            for j in range(len(zeta)):
-                if table[i][j]:
-                    grid[i, j] = np.mean(table[i][j])
-        out[k] = grid
-    out["any_t1"] = np.array([[bool(np.any(np.array(acc["t1_count"][i][j]) > 0))
-                               for j in range(len(zeta))] for i in range(len(p0))])
-    zc = np.full(len(p0), np.nan)
-    for i in range(len(p0)):
-        hit = np.flatnonzero(out["any_t1"][i])
-        if len(hit) and hit[0] > 0:
-            zc[i] = 0.5 * (zeta[hit[0] - 1] + zeta[hit[0]])
-    out["zeta_c"] = zc
+            mids, lows, highs, states = [], [], [], []
+            for s in range(len(seeds)):
+                hit = np.flatnonzero(first[i, :, s] <= t)
+                if len(hit) == 0:
+                    states.append("below")
+                elif hit[0] == 0:
+                    states.append("above")
+                else:
+                    j = hit[0]
+                    mids.append(0.5 * (zeta[j - 1] + zeta[j]))
+                    lows.append(zeta[j])
+                    highs.append(zeta[j - 1])
+                    states.append("in")
+            n_used[a, i] = len(mids)
+            if mids:
+                zc[a, i] = np.mean(mids)
+                lo[a, i] = min(lows)
+                hi[a, i] = max(highs)
+            status[a, i] = ("in" if len(mids) == len(seeds) else
+                            "+".join(sorted(set(states))))
+    out.update(zeta_c=zc, zeta_c_lo=lo, zeta_c_hi=hi, zeta_c_status=status, zeta_c_seeds=n_used)
     return out
+
+
+def by_label_runs(path) -> dict:
+    return by_label(read_runs(path))

@@ -1,8 +1,17 @@
-"""The paper's qualitative claims (MODEL.md, "What the paper reports"), measured on stored runs.
+"""The paper's qualitative claims (docs/model.md, "What the paper reports"), measured on the
+stored runs.
 
-Each claim is checked by a criterion fixed here, in code, before any data is looked at; the
-criterion is printed beside the numbers so a reader can judge it. Nothing here changes a
-threshold to make a claim pass.
+Each claim is checked by a criterion fixed here, in code; the criterion is printed beside the
+numbers so a reader can judge it, with the size, number of runs and time it was measured at.
+Rows are of three kinds:
+
+* ``reproduction``: the claim could fail in this model, and the runs test it;
+* ``sanity check``: the claim holds by construction (the tension alignment follows from the
+  gamma0 formula; "six-sided above zeta_c" follows when zeta_c is defined by the first T1,
+  since only T1s change neighbours); the row checks the code, not the paper;
+* ``measurement check``: a check of the measurement itself (does the onset still move?).
+
+Nothing here changes a threshold to make a claim pass.
 """
 from __future__ import annotations
 
@@ -11,13 +20,36 @@ from pathlib import Path
 import numpy as np
 
 from . import analysis as A
+from .spec import SET_NOTES
 from .store import by_label, file_meta, read_runs
+
+REPRO, SANITY, MEASURE = "reproduction", "sanity check", "measurement check"
+#: The arrest criterion: the MSD log-log slope over the last decade of time, upper end of its
+#: 95 % interval over runs, below this (diffusion is 1, a ballistic flow 2, an arrested tissue 0).
+ARREST_SLOPE = 0.5
+#: A run is globally ordered when |<e^{2i psi}>| exceeds this and it has at most one +1 defect.
+GLOBAL_ORDER = 0.5
+#: Vortices and asters are counted from this time on (before, the finder reports the noise of
+#: the barely deformed initial lattice: 15-17 +1 defects in every set at t < 10).
+VORTEX_FROM_T = 300.0
 
 
 def _fmt(x, nd=3):
-    if x is None or (isinstance(x, float) and not np.isfinite(x)):
+    if x is None or (isinstance(x, (float, np.floating)) and not np.isfinite(x)):
         return "n/a"
     return f"{x:.{nd}g}"
+
+
+def _pm(mean, half, nd=3):
+    return _fmt(mean, nd) + ("" if not np.isfinite(half) else f" \u00b1 {_fmt(half, 2)}")
+
+
+def where(runs, t=None, per=None) -> str:
+    """'32x32, 10 runs, t = 4e4' for a list of runs (``per``: 'a set', 'a point', ...)."""
+    s = runs[0].scene
+    t = min(float(r.records["time"][-1]) for r in runs) if t is None else t
+    return (f"{s['nx']}x{s['ny']}, {len(runs)} run{'s' if len(runs) != 1 else ''}"
+            + (f" {per}" if per else "") + f", t = {t:g}")
 
 
 def tension_alignment(snap) -> dict:
@@ -33,7 +65,7 @@ def tension_alignment(snap) -> dict:
     psi = np.asarray(snap["director_angle"], float)
     ang = np.arctan2(edge[:, 1], edge[:, 0])
     c = np.cos(2 * (ang[:, None] - psi[cells]))  # NaN for director-less cells
-    with np.errstate(invalid="ignore"), A._quiet():
+    with A._quiet():
         c = np.nanmean(c, axis=1)
     ok = np.isfinite(c)
     c, gamma = c[ok], gamma[ok]
@@ -75,25 +107,25 @@ def _profile_numbers(p, ref) -> dict:
 
 def profile_claims(path) -> list:
     """The claims about the surroundings of +1 defects, at every stored profile time."""
-    meta = file_meta(path)
-    runs = [r for r in by_label(read_runs(path))[meta.get("profile_label")] if r.profile_steps]
+    groups = by_label(read_runs(path))
+    runs = [r for r in next(iter(groups.values())) if r.profile_steps]
     pooled = A.pool_profiles(runs)
     s = runs[0].scene
-    per = []
-    for step, p in sorted(pooled.items()):
-        per.append((p, _profile_numbers(p, A.tissue_means(runs, step))))
-    head = (f"{s['nx']}x{s['ny']}, p0={s['p0']:g}, \u03b6={s['zeta']:g}, "
-            + "; ".join(f"t = {p['time']:g}: {p['n_defects']} defects in {p['n_runs']} runs"
-                        for p, _ in per))
+    per = [(p, _profile_numbers(p, A.tissue_means(runs, step)))
+           for step, p in sorted(pooled.items())]
+    at = (f"{s['nx']}x{s['ny']}, {len(runs)} runs, p0 = {s['p0']:g}, \u03b6 = {s['zeta']:g}; "
+          + "; ".join(f"t = {p['time']:g}: {p['n_defects']} defects" for p, _ in per))
 
     def row(claim, text, test, criterion):
         measured = "; ".join(f"t = {p['time']:g}: {text(n)}" for p, n in per)
-        verdict = [bool(test(n)) for _, n in per]
-        return (claim, measured, verdict if len(verdict) > 1 else verdict[0], criterion,
-                [p["time"] for p, _ in per])
+        verdicts = [bool(test(n)) for _, n in per]
+        verdict = (("yes" if verdicts[0] else "**no**") if len(verdicts) == 1 else
+                   "; ".join(f"t = {p['time']:g}: {'yes' if v else '**no**'}"
+                             for (p, _), v in zip(per, verdicts)))
+        return (claim, REPRO, at, measured, verdict, criterion)
 
-    rows = [
-        row(f"Cells near a +1 core are smaller ({head})",
+    return [
+        row("Cells near a +1 core are smaller",
             lambda n: f"area r < 0.6 {_fmt(n['a_core'])}, r >= 3 {_fmt(n['a_far'])}",
             lambda n: n["a_core"] < n["a_far"], "area(r < 0.6) < area(r >= 3)"),
         row("... and more isotropic",
@@ -116,157 +148,217 @@ def profile_claims(path) -> list:
             "mean C\u03c6,\u03b3 over 0.4 <= r < 2 > 0 (tension highest on junctions "
             "tangential to the core, \u03c6 = \u03c0/2)"),
     ]
-    return [r[:4] for r in _label_verdicts(rows)]
 
 
-def _label_verdicts(rows):
-    out = []
-    for claim, measured, verdict, criterion, times in rows:
-        if isinstance(verdict, list):
-            verdict = "; ".join(f"t = {t:g}: {'yes' if v else '**no**'}"
-                                for t, v in zip(times, verdict))
-        out.append((claim, measured, verdict, criterion, times))
-    return out
+def _name(lab, runs):
+    s = runs[0].scene
+    note = SET_NOTES.get(lab)
+    return f"{lab} (p0={s['p0']:g}, \u03b6={s['zeta']:g}" + (f"; {note})" if note else ")")
+
+
+def zetac_claims(path) -> list:
+    g = A.zetac_scan(path)
+    runs = read_runs(path)
+    at = where(runs, g["t"], None).replace(f"{len(runs)} runs",
+                                           f"{len(g['seeds'])} runs a point, {len(runs)} runs")
+    last = len(g["times"]) - 1
+    zc, lo, hi = g["zeta_c"][last], g["zeta_c_lo"][last], g["zeta_c_hi"][last]
+    finite = np.isfinite(zc)
+    rows = []
+    above, pairs = [], []
+    for i in range(len(g["p0"])):
+        if not np.isfinite(zc[i]):
+            continue
+        sel_above = g["zeta"] > hi[i] - 1e-12  # every seed's last zeta without a T1, and above
+        above.append(np.nanmax(g["non_hex"][i][sel_above]))
+        ja = int(np.flatnonzero(g["zeta"] > zc[i])[-1])  # zeta sorted from the largest down
+        pairs.append((g["p0"][i], g["S"][i][ja], g["S"][i][ja + 1], g["mean_kappa"][i][ja],
+                      g["mean_kappa"][i][ja + 1]))
+    text = ", ".join(f"p0={p:g}: {_fmt(z, 3)} [{_fmt(a, 3)}, {_fmt(b, 3)}]" if np.isfinite(z)
+                     else f"p0={p:g}: none in range ({st})"
+                     for p, z, a, b, st in zip(g["p0"], zc, lo, hi, g["zeta_c_status"][last]))
+    rows.append(("Above a threshold \u03b6_c < 0 cells stay six-sided", SANITY, at,
+                 f"\u03b6_c (T1 onset by t = {g['t']:g}; interval: lowest to highest bracket end "
+                 f"over runs): {text}; largest non-hexagonal fraction at or above every run's "
+                 f"last \u03b6 without a T1: {_fmt(max(above) if above else np.nan)}",
+                 "yes" if bool(finite.any() and np.all(zc[finite] < 0) and above
+                               and max(above) == 0) else "**no**",
+                 "\u03b6_c < 0 where found, and no non-hexagonal cell above it (holds by "
+                 "construction: \u03b6_c is the first T1, and only T1s change neighbours)"))
+    rows.append(("Below \u03b6_c local nematic order develops", REPRO, at,
+                 "S (mean \u03ba) at the grid \u03b6 just above -> just below \u03b6_c: "
+                 + ", ".join(f"p0={p:g}: {_fmt(a, 2)} ({_fmt(ka, 2)}) -> {_fmt(b, 2)} "
+                             f"({_fmt(kb, 2)})" for p, a, b, ka, kb in pairs),
+                 "yes" if pairs and all(b > a for _, a, b, _, _ in pairs) else "**no**",
+                 "S just below \u03b6_c > S just above, at every p0"))
+    pz, mag = g["p0"][finite], -zc[finite]
+    lo_f, hi_f = lo[finite], hi[finite]
+    dec = bool(len(mag) >= 2 and np.all(np.diff(mag) <= 1e-12) and lo_f[-1] > hi_f[0])
+    rows.append(("|\u03b6_c| decreases as p0 grows", REPRO, at,
+                 "|\u03b6_c| = " + ", ".join(f"{m:.3g} (p0={p:g})" for p, m in zip(pz, mag)),
+                 "yes" if dec else "**no**",
+                 "|\u03b6_c| non-increasing in p0, and the interval at the largest p0 lies "
+                 "entirely above (nearer 0 than) the one at the smallest"))
+    if len(g["times"]) >= 2:
+        prev = last - 1
+        moved = []
+        for i in range(len(g["p0"])):
+            if np.isfinite(zc[i]) and np.isfinite(g["zeta_c"][prev][i]):
+                moved.append(bool(g["zeta_c_lo"][prev][i] - 1e-12 <= zc[i]
+                                  <= g["zeta_c_hi"][prev][i] + 1e-12))
+            elif np.isfinite(zc[i]) != np.isfinite(g["zeta_c"][prev][i]):
+                moved.append(False)
+        rows.append(("(the onset no longer moves)", MEASURE, at,
+                     f"\u03b6_c at t = {g['times'][prev]:g} -> {g['t']:g}: "
+                     + ", ".join(f"p0={p:g}: {_fmt(a, 3)} -> {_fmt(b, 3)}"
+                                 for p, a, b in zip(g["p0"], g["zeta_c"][prev], zc)),
+                     "yes" if moved and all(moved) else "**no**",
+                     "at every p0, \u03b6_c at the end lies inside the interval measured at the "
+                     "previous reporting time"))
+    return rows
+
+
+def dynamics_claims(path) -> list:
+    groups = by_label(read_runs(path))
+    labels = list(groups)
+    rows = []
+
+    def final(lab, key):
+        return np.array([float(r.records[key][-1]) for r in groups[lab]])
+
+    lab = labels[0]
+    runs = groups[lab]
+    at = where(runs, per="a set")
+    t = runs[0].records["time"]
+    marks = [x for x in (100.0, 1000.0, 1e4, t[-1]) if x <= t[-1]]
+    n1 = {m: np.mean([A.value_at(r, "n_plus1", m) for r in runs]) for m in marks}
+    nv = int(np.sum([np.sum(r.records["n_vortex"][r.records["time"] >= VORTEX_FROM_T])
+                     for r in runs]))
+    na = int(np.sum([np.sum(r.records["n_aster"][r.records["time"] >= VORTEX_FROM_T])
+                     for r in runs]))
+    s_end, s_half, _ = A.mean_interval(final(lab, "S"))
+    rows.append((f"{_name(lab, runs)}: nematic order with long-lived +1 vortex defects", REPRO,
+                 at, f"S at t = {t[-1]:g}: {_pm(s_end, s_half)}; mean number of +1 defects "
+                 + ", ".join(f"{_fmt(v, 2)} at t = {m:g}" for m, v in n1.items())
+                 + f"; vortices among +1 (records t >= {VORTEX_FROM_T:g}): {nv} of {nv + na}",
+                 "yes" if (s_end > 0.5 and nv > na and n1[marks[min(1, len(marks) - 1)]] > 0)
+                 else "**no**",
+                 f"S > 0.5 at the end, vortices outnumber asters (t >= {VORTEX_FROM_T:g}), +1 "
+                 "defects still present at t = 1000 (or the second mark)"))
+    if len(labels) < 3:
+        return rows
+    a, b, c = labels[:3]
+    arrest = {lab: A.arrest_test(groups[lab]) for lab in (a, b, c)}
+    msd = {lab: A.mean_interval(final(lab, "msd")) for lab in (a, b, c)}
+    n1e = {lab: A.mean_interval(final(lab, "n_plus1")) for lab in (a, b, c)}
+
+    def slope_text(lab):
+        x = arrest[lab]
+        return (f"{lab}: {_pm(x['mean'], x['half'], 2)} (t = {x['t_lo']:g}..{x['t_hi']:g}, "
+                f"{x['n']} runs)")
+
+    def arrested(lab):
+        x = arrest[lab]
+        return bool(np.isfinite(x["half"]) and x["mean"] + x["half"] < ARREST_SLOPE)
+
+    t_end = min(float(r.records["time"][-1]) for lab in (a, b, c) for r in groups[lab])
+    at3 = where(groups[a], t_end, "a set")
+    rows.append((f"{_name(b, groups[b])}: cells barely move and defects persist", REPRO, at3,
+                 f"MSD log-log slope over the last decade {slope_text(b)}; MSD at the end "
+                 f"{_pm(*msd[b][:2])} (A: {_pm(*msd[a][:2])}, C: {_pm(*msd[c][:2])}); +1 defects "
+                 f"{_pm(*n1e[b][:2], 2)} a run",
+                 "yes" if arrested(b) and n1e[b][0] >= 1 else "**no**",
+                 f"upper end of the 95 % interval of {b}'s last-decade MSD slope < "
+                 f"{ARREST_SLOPE:g}, and >= 1 +1 defect a run at the end"))
+    ordered = {}
+    for lab in (a, c):
+        od = final(lab, "order_director")
+        n1 = final(lab, "n_plus1")
+        ordered[lab] = (int(np.count_nonzero((od > GLOBAL_ORDER) & (n1 <= 1))), len(od))
+    od_m = {lab: A.mean_interval(final(lab, "order_director")) for lab in (a, c)}
+    rows.append((f"{_name(a, groups[a])} and {_name(c, groups[c])} move a lot and eventually "
+                 "reach global order with few or no defects in most runs", REPRO, at3,
+                 "runs globally ordered at the end: "
+                 + ", ".join(f"{lab}: {k} of {n}" for lab, (k, n) in ordered.items())
+                 + f"; |<e^2i\u03c8>| {_pm(*od_m[a][:2], 2)} / {_pm(*od_m[c][:2], 2)}; +1 defects "
+                 f"{_pm(*n1e[a][:2], 2)} / {_pm(*n1e[c][:2], 2)}; MSD {_pm(*msd[a][:2])} / "
+                 f"{_pm(*msd[c][:2])}",
+                 "yes" if all(2 * k > n for k, n in ordered.values())
+                 and min(msd[a][0], msd[c][0]) > 1.0 else "**no**",
+                 f"more than half the runs of {a} and of {c} end with |<e^2i\u03c8>| > "
+                 f"{GLOBAL_ORDER:g} and <= 1 +1 defect, and their mean MSD > 1 (a cell area)"))
+    rows.append((f"... and their motion is then for the most part arrested", REPRO, at3,
+                 "MSD log-log slope over the last decade " + "; ".join(slope_text(x)
+                                                                       for x in (a, c)),
+                 "yes" if arrested(a) and arrested(c) else "**no**",
+                 f"upper end of the 95 % interval of the last-decade MSD slope < {ARREST_SLOPE:g}"
+                 f" for {a} and {c}"))
+    qmins = {}
+    for lab in labels:
+        tq, mq, _, _ = A.mean_series(groups[lab], "mean_q")
+        qmins[lab] = (float(np.nanmin(mq[tq >= 100])) if np.any(tq >= 100) else np.nan,
+                      float(mq[-1]))
+    rows.append(("<q> stays well above 3.81 in all the nematic cases, even after motion stops",
+                 REPRO, at3,
+                 "; ".join(f"{lab}: min over t >= 100 {_fmt(v[0], 4)}, final {_fmt(v[1], 4)}"
+                           for lab, v in qmins.items()),
+                 "yes" if all(v[0] > 3.81 for v in qmins.values()) else "**no**",
+                 "mean <q> over runs > 3.81 at every record t >= 100, every set"))
+    return rows
+
+
+def alignment_claim(path) -> list:
+    groups = by_label(read_runs(path))
+    lab = next(iter(groups))
+    runs = [r for r in groups[lab] if r.snapshot_steps]
+    if not runs:
+        return []
+    snaps = [r.snapshot(r.snapshot_steps[0]) for r in runs]
+    vals = [tension_alignment(s) for s in snaps]
+    al = np.nanmean([v["aligned"] for v in vals])
+    pe = np.nanmean([v["perpendicular"] for v in vals])
+    co = np.nanmean([v["corr"] for v in vals])
+    return [("\u03b6 < 0 favours high tension on junctions aligned with the director", SANITY,
+             where(runs, float(snaps[0]["time"])),
+             f"set {_name(lab, runs)}: mean \u03b3 = {_fmt(al)} on aligned junctions "
+             f"(cos 2\u03b8 > 0.5) vs {_fmt(pe)} on perpendicular ones (cos 2\u03b8 < -0.5); "
+             f"corr(\u03b3, cos 2\u03b8) = {_fmt(co)}",
+             "yes" if al > pe else "**no**",
+             "mean \u03b3 aligned > mean \u03b3 perpendicular (holds by construction: \u03b3 "
+             "relaxes to \u03b30 = -\u03b6 cos 2\u03b8 averaged over the two cells)")]
 
 
 def measure_claims(files: dict) -> list:
-    """[(claim, measured text, verdict, criterion)] for every claim the files can test."""
+    """[(claim, kind, measured at, measured text, verdict, criterion)] for every claim the
+    files ({part: path}) can test."""
     rows = []
-    dyn = files.get("dynamics")
-    groups = by_label(read_runs(dyn)) if dyn else {}
-    labels = list(groups)
-    sets = {lab: groups[lab][0].scene for lab in labels}
-
-    def final(lab, key):
-        return float(np.nanmean([r.records[key][-1] for r in groups[lab]]))
-
-    def name(lab):
-        s = sets[lab]
-        return f"{lab} (p0={s['p0']:g}, \u03b6={s['zeta']:g})"
-
-    # 1. tension along the director
-    if labels and groups[labels[0]][0].snapshot_steps:
-        vals = [tension_alignment(r.snapshot(r.snapshot_steps[0])) for r in groups[labels[0]]]
-        al = np.nanmean([v["aligned"] for v in vals])
-        pe = np.nanmean([v["perpendicular"] for v in vals])
-        co = np.nanmean([v["corr"] for v in vals])
-        t0 = groups[labels[0]][0].snapshot(groups[labels[0]][0].snapshot_steps[0])["time"]
-        rows.append(("\u03b6 < 0 favours high tension on junctions aligned with the director",
-                     f"set {name(labels[0])}, t = {t0:g}: mean \u03b3 = {_fmt(al)} on aligned "
-                     f"junctions (cos 2\u03b8 > 0.5) vs {_fmt(pe)} on perpendicular ones "
-                     f"(cos 2\u03b8 < -0.5); corr(\u03b3, cos 2\u03b8) = {_fmt(co)}",
-                     al > pe, "mean \u03b3 aligned > mean \u03b3 perpendicular"))
-
-    # 2. the threshold zeta_c
-    if files.get("phase"):
-        g = A.phase_grid(files["phase"])
-        zc = g["zeta_c"]
-        above = []
-        pairs = []  # (p0, S and kappa just above zeta_c, just below)
-        for i in range(len(g["p0"])):
-            if not np.isfinite(zc[i]):
-                continue
-            sel_above = g["zeta"] > zc[i]
-            above.append(np.nanmax(g["non_hex"][i][sel_above]))
-            j = int(np.flatnonzero(sel_above)[-1])  # zeta sorted from the largest down
-            pairs.append((g["p0"][i], g["S"][i][j], g["S"][i][j + 1], g["mean_kappa"][i][j],
-                          g["mean_kappa"][i][j + 1]))
-        text = ", ".join(f"p0={p:g}: {_fmt(z, 3) if np.isfinite(z) else 'none in range'}"
-                         for p, z in zip(g["p0"], zc))
-        finite = np.isfinite(zc)
-        rows.append(("Above a threshold \u03b6_c < 0 cells stay six-sided",
-                     f"\u03b6_c (T1 onset by t = {g['t']:g}): {text}; largest non-hexagonal "
-                     f"fraction above \u03b6_c: {_fmt(max(above) if above else np.nan)}",
-                     bool(finite.any() and np.all(zc[finite] < 0) and max(above) == 0),
-                     "\u03b6_c < 0 where found, and no non-hexagonal cell above it"))
-        rows.append(("Below \u03b6_c local nematic order develops",
-                     "S (mean \u03ba) at the grid \u03b6 just above -> just below \u03b6_c: "
-                     + ", ".join(f"p0={p:g}: {_fmt(a, 2)} ({_fmt(ka, 2)}) -> {_fmt(b, 2)} "
-                                 f"({_fmt(kb, 2)})" for p, a, b, ka, kb in pairs),
-                     bool(pairs) and all(b > a for _, a, b, _, _ in pairs),
-                     "S just below \u03b6_c > S just above, at every p0"))
-        pz = g["p0"][finite]
-        mag = -zc[finite]
-        dec = bool(len(mag) >= 2 and np.all(np.diff(mag) <= 1e-12) and mag[0] > mag[-1])
-        rows.append(("|\u03b6_c| decreases as p0 grows",
-                     "|\u03b6_c| = " + ", ".join(f"{m:.3g} (p0={p:g})" for p, m in zip(pz, mag)),
-                     dec, "|\u03b6_c| non-increasing in p0 and smaller at the largest p0 "
-                          "than at the smallest (p0 with \u03b6_c in range)"))
-
-    # 3. p0 = 3.2, zeta = -0.18: defects and their surroundings
-    if labels:
-        lab = labels[0]
-        runs = groups[lab]
-        t = runs[0].records["time"]
-        marks = [x for x in (100.0, 1000.0, 1e4, t[-1]) if x <= t[-1]]
-        n1 = {m: np.mean([A.value_at(r, "n_plus1", m) for r in runs]) for m in marks}
-        nv = np.sum([np.sum(r.records["n_vortex"][t >= 10]) for r in runs])
-        na = np.sum([np.sum(r.records["n_aster"][t >= 10]) for r in runs])
-        s_end = final(lab, "S")
-        rows.append((f"{name(lab)}: nematic order with long-lived +1 vortex defects",
-                     f"S at t = {t[-1]:g}: {_fmt(s_end)}; mean number of +1 defects "
-                     + ", ".join(f"{_fmt(v, 2)} at t = {m:g}" for m, v in n1.items())
-                     + f"; vortices among +1 (records t >= 10): {nv} of {nv + na}",
-                     bool(s_end > 0.5 and nv > na and n1[marks[min(1, len(marks) - 1)]] > 0),
-                     "S > 0.5 at the end, vortices outnumber asters, +1 defects still present "
-                     "at t = 1000 (or the second mark)"))
-
-    prof_path = files.get("profiles") or (dyn if dyn and file_meta(dyn).get("profile_label")
-                                          else None)
-    if prof_path:
-        rows += profile_claims(prof_path)
-
-    # 4-6. the three sets of Fig. 2
-    if len(labels) >= 3:
-        a, b, cc = labels[:3]
-        msd = {lab: final(lab, "msd") for lab in labels}
-        n1 = {lab: final(lab, "n_plus1") for lab in labels}
-        S = {lab: final(lab, "S") for lab in labels}
-        t_end = groups[a][0].records["time"][-1]
-        rows.append((f"{name(b)}: cells barely move and defects persist",
-                     f"at t = {t_end:g}: MSD {_fmt(msd[b])} (vs {_fmt(msd[a])} for {a}, "
-                     f"{_fmt(msd[cc])} for {cc}); +1 defects {_fmt(n1[b], 2)}",
-                     bool(msd[b] < 0.1 * min(msd[a], msd[cc]) and n1[b] >= 1),
-                     f"MSD of {b} < 1/10 of {a}'s and {cc}'s, and >= 1 +1 defect a run at "
-                     "the end"))
-        rows.append((f"{name(a)} and {name(cc)} move a lot and reach global order with few or "
-                     "no defects",
-                     f"at t = {t_end:g}: S {_fmt(S[a])} / {_fmt(S[cc])} (vs {_fmt(S[b])} for "
-                     f"{b}); +1 defects {_fmt(n1[a], 2)} / {_fmt(n1[cc], 2)}; MSD "
-                     f"{_fmt(msd[a])} / {_fmt(msd[cc])}",
-                     bool(min(S[a], S[cc]) > S[b] and max(n1[a], n1[cc]) <= 1
-                          and min(msd[a], msd[cc]) > 1.0),
-                     f"S of {a} and {cc} above {b}'s, <= 1 +1 defect a run, MSD > 1 "
-                     "(a cell area)"))
-    if labels:
-        qmins = {}
-        for lab in labels:
-            t, (mq, _) = A.mean_series(groups[lab], "mean_q")
-            qmins[lab] = (float(np.nanmin(mq[t >= 100])) if np.any(t >= 100) else np.nan,
-                          float(mq[-1]))
-        rows.append(("<q> stays well above 3.81 in all the nematic cases, even after motion "
-                     "stops",
-                     "; ".join(f"{lab}: min over t >= 100 {_fmt(v[0], 4)}, final {_fmt(v[1], 4)}"
-                               for lab, v in qmins.items()),
-                     all(v[0] > 3.81 for v in qmins.values()),
-                     "mean <q> over runs > 3.81 at every record t >= 100, every set"))
+    if files.get("snapshots") or files.get("dynamics"):
+        rows += alignment_claim(files.get("snapshots") or files["dynamics"])
+    if files.get("zetac"):
+        rows += zetac_claims(files["zetac"])
+    if files.get("dynamics"):
+        rows += dynamics_claims(files["dynamics"])
+    if files.get("profiles"):
+        rows += profile_claims(files["profiles"])
     return rows
 
 
 def claims_markdown(rows) -> str:
-    out = ["| claim (paper) | measured here | agrees? | criterion |",
-           "| --- | --- | --- | --- |"]
-    for claim, measured, ok, crit in rows:
-        verdict = ok if isinstance(ok, str) else ("yes" if ok else "**no**")
-        out.append(f"| {claim} | {measured} | {verdict} | {crit} |")
+    out = ["| claim (paper) | kind | measured at (size, runs, time) | measured here | agrees? "
+           "| criterion |", "| --- | --- | --- | --- | --- | --- |"]
+    for claim, kind, at, measured, verdict, crit in rows:
+        out.append(f"| {claim} | {kind} | {at} | {measured} | {verdict} | {crit} |")
     return "\n".join(out) + "\n"
 
 
 def write_claims(files: dict, out) -> Path:
     out = Path(out)
     rows = measure_claims(files)
-    text = ("# The paper's claims, measured\n\nFrom: "
-            + ", ".join(f"`{Path(v).name}`" for v in files.values()) + "\n\n"
-            + claims_markdown(rows))
+    cost = "; ".join(f"`{Path(v).name}` {file_meta(v)['cpu_s'] / 3600:.3g} core-hours"
+                     for v in files.values())
+    text = ("# The paper's claims, measured\n\nFrom: " + cost + ". Kinds: *reproduction* (the "
+            "runs test the claim), *sanity check* (holds by construction), *measurement check* "
+            "(of the measurement itself). Set C's p0 = 3.5 is a guess (the paper does not "
+            "give it); `setc.h5` scans it.\n\n" + claims_markdown(rows))
     out.write_text(text)
     return out

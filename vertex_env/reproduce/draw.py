@@ -34,13 +34,16 @@ def cell_polygons(snap):
 
 def draw_snapshot(ax, snap, *, color_by=None, show_tensions=False, show_directors=True,
                   defects="plus1", zoom=None, director_color=None, defect_color="blue",
-                  cmap="viridis", vmin=None, vmax=None, colorbar=True, title=None, lw=None):
+                  cmap="viridis", vmin=None, vmax=None, colorbar=True, title=None, lw=None,
+                  colorbar_label=None, axis_labels=True):
     """Draw a stored snapshot into ``ax``.
 
     ``color_by``: None, "area", "q" (shape index), "five" (five-sided cells cyan, others white)
     or an array per cell. ``show_tensions`` colours the junctions by gamma (coolwarm, centred on
     0). ``defects``: "plus1" (disks at +1 cores), "all" (every charge: disks for positive,
-    triangles for negative), or None. ``zoom``: (x0, x1, y0, y1).
+    triangles for negative), or None. ``zoom``: (x0, x1, y0, y1). ``colorbar``: a labelled
+    colour bar beside the axes for every colour scale drawn (cells: ``colorbar_label``, by
+    default the quantity's name; junctions: gamma). ``axis_labels``: x and y in sqrt(A0).
     Returns the mappable of the cell colours (or None).
     """
     from matplotlib.collections import LineCollection, PolyCollection
@@ -77,7 +80,9 @@ def draw_snapshot(ax, snap, *, color_by=None, show_tensions=False, show_director
         mappable = coll
     ax.add_collection(coll)
     if mappable is not None and colorbar:
-        ax.figure.colorbar(mappable, ax=ax, fraction=0.046, pad=0.02)
+        name = colorbar_label or {"area": "cell area a (A0)", "q": "shape index q"}.get(
+            color_by if isinstance(color_by, str) else "", "")
+        ax.figure.colorbar(mappable, ax=ax, fraction=0.046, pad=0.02).set_label(name, fontsize=8)
 
     if show_tensions:
         alive = np.flatnonzero(np.asarray(snap["junction_alive"]) == 1)
@@ -96,7 +101,8 @@ def draw_snapshot(ax, snap, *, color_by=None, show_tensions=False, show_director
         lines.set_array(gamma)
         ax.add_collection(lines)
         if colorbar:
-            ax.figure.colorbar(lines, ax=ax, fraction=0.046, pad=0.02)
+            ax.figure.colorbar(lines, ax=ax, fraction=0.046, pad=0.02).set_label(
+                "junction tension \u03b3 (K_A A0^3/2)", fontsize=8)
 
     if show_directors:
         psi = np.asarray(snap["director_angle"], float)
@@ -131,8 +137,13 @@ def draw_snapshot(ax, snap, *, color_by=None, show_tensions=False, show_director
     ax.set_xlim(window[0], window[1])
     ax.set_ylim(window[2], window[3])
     ax.set_aspect("equal")
-    ax.set_xticks([])
-    ax.set_yticks([])
+    if axis_labels:
+        ax.set_xlabel("x (\u221aA0)", fontsize=8)
+        ax.set_ylabel("y (\u221aA0)", fontsize=8)
+        ax.tick_params(labelsize=7)
+    else:
+        ax.set_xticks([])
+        ax.set_yticks([])
     if title:
         ax.set_title(title, fontsize=9)
     return mappable

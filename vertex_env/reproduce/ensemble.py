@@ -10,6 +10,15 @@ Checkpoints live in ``<file>.checkpoints/`` (or ``checkpoint_dir``): a worker th
 longer than ``checkpoint_every`` seconds saves it there, and a later attempt at the same run
 continues from the checkpoint. On a multi-machine cluster give a ``checkpoint_dir`` that every
 worker can reach (a shared file system), or resumed runs start from t = 0 (with the same result).
+End states live in ``<file>.states/``; the client reads the one a run continues from and sends
+it with the task, so extending a run needs no shared file system. Both are ``.npz`` files that
+load without pickle and are refused when their checksum or version does not match (``state``).
+
+On a cluster that others can reach, connect with TLS and client certificates: pass a
+``distributed.Security`` (``security=``, or ``--tls-ca-file``, ``--tls-cert``, ``--tls-key`` on
+the command line; README, "Reproducing the paper"). Dask ships tasks and results pickled, so
+whoever can connect to the scheduler can run code on its workers: the certificates are the
+authentication.
 """
 from __future__ import annotations
 
@@ -23,7 +32,7 @@ from pathlib import Path
 
 from .record import checkpoint_path, run_one
 from .spec import RunSet
-from .store import completed, write_run
+from .store import plan, recover, states_dir_for, write_run
 
 
 def warm_up() -> None:
@@ -32,26 +41,32 @@ def warm_up() -> None:
     Done once before a local cluster starts, so its workers load the cache instead of all
     compiling the same kernels at once.
     """
+    from ..observables import MSDRecorder
     from ..scene import Scene
-    from .record import profile, snapshot, measure, _CentreTracker
     from ..simulation import Simulation
+    from .record import measure, profile, snapshot
 
     sim = Simulation(Scene(nx=8, ny=8, p0=3.6, zeta=-0.3, seed=0))
+    msd = MSDRecorder(sim)
     sim.step(200)
-    tracker = _CentreTracker(sim.geometry().centre, sim.box)
-    measure(sim, sim.steps, tracker)
+    measure(sim, sim.steps, msd.record(sim), 0.1)
     snapshot(sim)
     profile(sim, 0.2)
 
 
 @contextlib.contextmanager
 def ensemble_client(scheduler: str | None = None, n_workers: int | None = None,
-                    quiet: bool = True):
-    """A ``distributed.Client`` on ``scheduler`` or on a fresh local cluster (closed on exit)."""
+                    quiet: bool = True, security=None):
+    """A ``distributed.Client`` on ``scheduler`` or on a fresh local cluster (closed on exit).
+
+    ``security``: a ``distributed.Security`` for a ``tls://`` scheduler (None: dask's
+    configuration, which may hold the certificates too).
+    """
     from distributed import Client, LocalCluster
 
     if scheduler:
-        client = Client(scheduler)
+        client = Client(scheduler, security=security) if security is not None \
+            else Client(scheduler)
         try:
             yield client
         finally:
@@ -75,45 +90,66 @@ def checkpoint_dir_for(path) -> Path:
 
 
 def run_ensemble(run_set: RunSet, path, client, *, resume: bool = True, progress: bool = True,
-                 checkpoint_dir=None, checkpoint_every: float = 600.0, names=None) -> dict:
-    """Run every run of ``run_set`` (or those in ``names``) that the file at ``path`` lacks.
+                 checkpoint_dir=None, checkpoint_every: float = 600.0, names=None,
+                 states_dir=None) -> dict:
+    """Run, or continue to their end time, the runs of ``run_set`` (or those in ``names``) that
+    the file at ``path`` lacks.
 
-    ``resume=False`` starts the file afresh (the old file and checkpoints are removed).
-    Returns {"ran": [...], "skipped": [...], "failed": [...], "errors": {name: message}}:
-    "failed" are runs that stopped on a numerical instability (stored, with status "failed");
-    "errors" are runs whose task raised (not stored; a later --resume tries them again).
+    ``resume=False`` starts the file afresh (the old file, checkpoints and end states are
+    removed). Returns {"ran": [...], "extended": [...], "skipped": [...], "redone": {name:
+    why}, "failed": [...], "errors": {name: message}}: "extended" are stored runs continued to
+    a later end time (also in "ran"); "redone" runs started again from t = 0 although a
+    shorter one was stored (its end state was missing); "failed" stopped on a numerical
+    instability (stored, with status "failed"); "errors" are runs whose task raised (not
+    stored; a later --resume tries them again), such as a refused checkpoint.
     """
     from distributed import as_completed
 
     path = Path(path)
     # absolute: the workers' working folder need not be ours
     ckpt_dir = (Path(checkpoint_dir) if checkpoint_dir else checkpoint_dir_for(path)).resolve()
+    states = Path(states_dir) if states_dir else states_dir_for(path)
     specs = [s for s in run_set.runs if names is None or s.name in names]
     if not resume:
         if path.exists():
             path.unlink()
-        if ckpt_dir.exists():
-            shutil.rmtree(ckpt_dir)
-    done = completed(path, specs)
-    todo = [s for s in specs if s.name not in done]
-    summary = dict(ran=[], skipped=sorted(done), failed=[], errors={})
+        for folder in (ckpt_dir, states):
+            if folder.exists():
+                shutil.rmtree(folder)
+    recover(path)
+    todo_plan = plan(path, specs, states)
+    summary = dict(ran=[], extended=[], skipped=sorted(n for n, (what, _) in todo_plan.items()
+                                                        if what == "done"),
+                   redone={n: why for n, (what, why) in todo_plan.items()
+                           if what == "new" and why != "not stored"},
+                   failed=[], errors={})
+    todo = [s for s in specs if todo_plan[s.name][0] != "done"]
     if not todo:
         return summary
-    todo.sort(key=lambda s: -s.cost)
+    from_step = {}
+    for s in todo:
+        if todo_plan[s.name][0] == "extend":
+            from_step[s.name] = int(todo_plan[s.name][1].stem.rpartition("@")[2])
+    todo.sort(key=lambda s: -(s.cost - s.cells * from_step.get(s.name, 0)))
     futures = {}
     token = uuid.uuid4().hex[:8]  # a fresh key per submission: a re-run never meets old keys
     for rank, spec in enumerate(todo):
-        fut = client.submit(run_one, spec.to_dict(), str(ckpt_dir), checkpoint_every,
-                            key=f"{run_set.name}:{spec.name}:{token}", pure=False,
+        what, detail = todo_plan[spec.name]
+        start = Path(detail).read_bytes() if what == "extend" else None
+        fut = client.submit(run_one, spec.to_dict(), str(ckpt_dir), checkpoint_every, None,
+                            start, key=f"{run_set.name}:{spec.name}:{token}", pure=False,
                             priority=len(todo) - rank)
         futures[fut] = spec
     bar = None
     if progress:
         from tqdm.auto import tqdm
 
-        total = sum(s.cost for s in todo)  # cell-steps, an integer: n never passes total
-        bar = tqdm(total=total, unit="cell-steps", unit_scale=True, file=sys.stderr,
-                   desc=f"{run_set.name} ({len(todo)} runs, {len(done)} already done)",
+        # cell-steps, an integer: n never passes total
+        cost = {s.name: s.cells * (s.n_steps - from_step.get(s.name, 0)) for s in todo}
+        bar = tqdm(total=sum(cost.values()), unit="cell-steps", unit_scale=True,
+                   file=sys.stderr,
+                   desc=f"{run_set.name} ({len(todo)} runs, {len(summary['skipped'])} already "
+                        "done)",
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} "
                               "cell-steps [{elapsed}<{remaining}{postfix}]")
     try:
@@ -121,18 +157,20 @@ def run_ensemble(run_set: RunSet, path, client, *, resume: bool = True, progress
             spec = futures[fut]
             try:
                 result = fut.result()
-            except Exception as exc:  # a bug or a lost worker: keep going, report at the end
+                write_run(path, run_set, result, states)
+            except Exception as exc:  # a bug, a refused checkpoint or a lost worker: go on
                 summary["errors"][spec.name] = f"{type(exc).__name__}: {exc}"
             else:
-                write_run(path, run_set, result)
                 ck = checkpoint_path(ckpt_dir, spec)
                 if ck.exists():
                     ck.unlink()
                 summary["ran"].append(spec.name)
+                if result["start_step"] > 0:
+                    summary["extended"].append(spec.name)
                 if result["status"] == "failed":
                     summary["failed"].append(spec.name)
             if bar is not None:
-                bar.update(int(spec.cost))
+                bar.update(int(cost[spec.name]))
                 bar.set_postfix_str(f"{n}/{len(todo)} runs", refresh=True)
     finally:
         if bar is not None:

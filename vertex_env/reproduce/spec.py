@@ -1,17 +1,19 @@
-"""What a run set is: parameter sets x seeds, the times at which each run records, and the presets.
+"""What a run set is: parameter points x seeds, the times at which each run records, the presets.
 
-A ``RunSpec`` is one seeded run: its ``Scene``, its end time, and the simulated times at which it
-records the observables (log-spaced, plus t = 0), takes snapshots (for tissue pictures) and
-pools the profiles around +1 defects. A ``RunSet`` is the list of runs that go into one HDF5
-file. Every time is a whole number of steps of ``scene.dt``; specs are plain data (JSON), so the
-same spec always gives the same run and ``--resume`` can tell whether a stored run is the one
-asked for.
+A ``RunSpec`` is one seeded run: its ``Scene``, its end time, and the rules that say when it
+records the observables, takes snapshots and pools the profiles around +1 defects. Every time
+is a whole number of steps of ``scene.dt``. The record times are a log-spaced grid fixed once
+and for all (``record_per_decade`` a decade from ``record_first`` steps), cut at the end time,
+plus the end time itself; snapshot and profile times beyond the end are kept in the spec and
+wait for a longer run. So the spec minus its end time, its ``identity``, is the same for a run
+to t = 4e4 and one to t = 4e5, and ``--resume`` with a larger end time continues the stored
+run from where it stopped instead of redoing it: the first 4e4 are bit for bit what a run
+straight to 4e5 would have given (``tests/reproduce``).
 
-Presets (``preset(name)``) return the run sets of the reproduction:
-
-``dynamics``  Figs. 1b, 1c, 2 and 3: the three parameter sets of Fig. 2 x seeds.
-``profiles``  Figs. 4 and 5b: p0 = 3.2, zeta = -0.18, profiles around +1 defects at t = 1000.
-``phase``     the sweep over p0 x zeta that locates zeta_c(p0).
+A ``RunSet`` is the list of runs that go into one HDF5 file (one *part* of the reproduction).
+``Part`` describes a part by its parameter points, size, seeds and times; ``PRESETS`` holds the
+parts of ``tiny`` (the tests), ``quick`` (minutes) and ``paper`` (the paper's sizes and times).
+The model and its parameters: docs/model.md.
 """
 from __future__ import annotations
 
@@ -25,8 +27,23 @@ import numpy as np
 
 from ..scene import Scene
 
-#: The parameter sets of the paper's Fig. 2: (label, p0, zeta).
+#: The parameter sets of the paper's Fig. 2: (label, p0, zeta). The paper gives B (p0 = 3.2,
+#: zeta = -0.1) and the zeta of A; A's p0 = 3.2 is inferred (it is the paper's Fig. 1, 3, 4
+#: scene) and C's p0 = 3.5 is a guess (the ``setc`` part scans p0 at zeta = -0.1).
 FIG2_SETS = (("A", 3.2, -0.18), ("B", 3.2, -0.10), ("C", 3.5, -0.10))
+#: What is known about each Fig. 2 set, printed beside it in figures and claims.
+SET_NOTES = {"A": "p0 inferred", "B": "as in the paper", "C": "p0 = 3.5 is a guess"}
+
+#: The parts of a reproduction, in the order ``vertex-env reproduce`` runs them.
+PARTS = ("profiles", "snapshots", "setc", "zetac", "dynamics")
+
+#: Cost of the full physics (paper scene) in CPU nanoseconds per cell and step, one core, from
+#: ``vertex-env bench --clock cpu`` (docs/bench/sizes.csv, row "full"): 9,585 steps/s at 32x32,
+#: 2,417 at 64x64. Other sizes are interpolated in log(cells).
+BENCH_NS_PER_CELL_STEP = {64: 147.5, 256: 111.1, 1024: 101.9, 4096: 101.0, 16384: 110.2}
+#: Recording on top of the stepping (MSD look every t = 1, records, defects, snapshots,
+#: profiles), measured with ``scripts/reproduce_overhead.py`` (README, "Reproducing the paper").
+RECORDING_OVERHEAD = 1.05
 
 
 def steps_of(t: float, dt: float) -> int:
@@ -37,15 +54,26 @@ def steps_of(t: float, dt: float) -> int:
     return n
 
 
-def log_record_steps(n_end: int, per_decade: int = 12, first: int = 10) -> np.ndarray:
-    """Step counts 0, then log-spaced from ``first`` to ``n_end`` (``per_decade`` a decade), unique."""
-    if n_end <= 0:
-        return np.zeros(1, np.int64)
-    first = max(1, min(first, n_end))
-    decades = math.log10(n_end / first)
-    k = max(2, int(math.ceil(decades * per_decade)) + 1)
-    steps = np.round(np.logspace(math.log10(first), math.log10(n_end), k)).astype(np.int64)
-    return np.unique(np.concatenate([[0], steps, [n_end]]))
+def log_grid(n_end: int, per_decade: int = 12, first: int = 10) -> np.ndarray:
+    """Steps round(first * 10^(k / per_decade)), k = 0, 1, ..., up to ``n_end``; unique.
+
+    The grid does not depend on ``n_end`` (it is only cut there), so a longer run records at
+    the same steps as a shorter one, and more.
+    """
+    if per_decade < 1 or first < 1:
+        raise ValueError("per_decade and first must be >= 1")
+    if n_end < first:
+        return np.zeros(0, np.int64)
+    k = np.arange(int(math.floor(per_decade * math.log10(n_end / first) + 1e-9)) + 2)
+    steps = np.unique(np.round(first * 10.0 ** (k / per_decade)).astype(np.int64))
+    return steps[steps <= n_end]
+
+
+def ns_per_cell_step(cells: int) -> float:
+    """Bench cost of one cell-step of the full physics (``BENCH_NS_PER_CELL_STEP``)."""
+    sizes = np.array(sorted(BENCH_NS_PER_CELL_STEP), float)
+    ns = np.array([BENCH_NS_PER_CELL_STEP[int(s)] for s in sizes])
+    return float(np.interp(math.log(cells), np.log(sizes), ns))
 
 
 @dataclass(frozen=True)
@@ -54,37 +82,49 @@ class RunSpec:
 
     Attributes:
         name: unique name inside its run set (the HDF5 group is ``/runs/<name>``).
-        label: the parameter set it belongs to (runs of the same label are averaged together).
+        label: the parameter point it belongs to (runs of one label differ only in the seed).
         scene: the ``Scene`` as a dict (``Scene.to_dict``).
-        t_end: simulated time to reach.
-        record_steps: steps at which the time series are recorded (0 and ``t_end`` included).
-        snapshot_steps: steps at which the whole tissue is stored (for pictures).
+        t_end: simulated time to reach; a whole number of tracking intervals.
+        record_per_decade, record_first: the log grid of record steps (``log_grid``).
+        snapshot_steps: steps at which the whole tissue is stored (those past the end wait).
         profile_steps: steps at which the profiles around +1 defects are pooled.
         track_steps: interval (steps) at which the cell centres are followed for the MSD
             unwrapping; at most t = 1, so no cell moves half a box between two looks.
         profile_dr: bin width of the profiles (the paper's 0.2).
+        undo_window: a T1 counts as undone when a later T1 within this time restores the
+            contact it removed (``observables.undone_fraction``).
     """
 
     name: str
     label: str
     scene: dict
     t_end: float
-    record_steps: tuple
+    record_per_decade: int = 12
+    record_first: int = 10
     snapshot_steps: tuple = ()
     profile_steps: tuple = ()
     track_steps: int = 100
     profile_dr: float = 0.2
+    undo_window: float = 0.1
 
     def __post_init__(self):
-        for key in ("record_steps", "snapshot_steps", "profile_steps"):
+        for key in ("snapshot_steps", "profile_steps"):
             object.__setattr__(self, key, tuple(int(s) for s in sorted(set(getattr(self, key)))))
-        n_end = self.n_steps
-        for key in ("record_steps", "snapshot_steps", "profile_steps"):
-            bad = [s for s in getattr(self, key) if not 0 <= s <= n_end]
+            bad = [s for s in getattr(self, key) if s < 0]
             if bad:
-                raise ValueError(f"{self.name}: {key} {bad} outside [0, {n_end}]")
+                raise ValueError(f"{self.name}: {key} {bad} are negative")
         if self.track_steps < 1:
             raise ValueError("track_steps must be >= 1")
+        if not self.t_end >= 0:
+            raise ValueError(f"{self.name}: t_end must be >= 0, got {self.t_end}")
+        if self.n_steps % self.track_steps:
+            raise ValueError(
+                f"{self.name}: t_end = {self.t_end:g} is not a whole number of tracking "
+                f"intervals ({self.track_steps} steps): a run extended from it would unwrap "
+                "the MSD at other steps than a run straight through")
+        if not self.profile_dr > 0 or not self.undo_window > 0:
+            raise ValueError("profile_dr and undo_window must be > 0")
+        Scene.from_dict(self.scene)  # validates every model parameter
 
     @property
     def scene_obj(self) -> Scene:
@@ -99,13 +139,39 @@ class RunSpec:
         return steps_of(self.t_end, self.dt)
 
     @property
+    def cells(self) -> int:
+        return int(self.scene["nx"] * self.scene["ny"])
+
+    @property
+    def snapshots_due(self) -> tuple:
+        """Snapshot steps this run reaches."""
+        return tuple(s for s in self.snapshot_steps if s <= self.n_steps)
+
+    @property
+    def profiles_due(self) -> tuple:
+        return tuple(s for s in self.profile_steps if s <= self.n_steps)
+
+    @property
+    def record_steps(self) -> np.ndarray:
+        """0, the log grid up to the end, the end, and every snapshot and profile step."""
+        n = self.n_steps
+        return np.unique(np.concatenate([
+            [0, n], log_grid(n, self.record_per_decade, self.record_first),
+            self.snapshots_due, self.profiles_due]).astype(np.int64))
+
+    @property
     def cost(self) -> int:
         """Cell-steps: what the run costs, up to a constant."""
-        return int(self.scene["nx"] * self.scene["ny"]) * self.n_steps
+        return self.cells * self.n_steps
+
+    def core_seconds(self, from_step: int = 0) -> float:
+        """Estimated CPU seconds from ``from_step`` to the end (bench rate x overhead)."""
+        n = max(0, self.n_steps - int(from_step))
+        return self.cells * n * ns_per_cell_step(self.cells) * 1e-9 * RECORDING_OVERHEAD
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
-        for key in ("record_steps", "snapshot_steps", "profile_steps"):
+        for key in ("snapshot_steps", "profile_steps"):
             d[key] = list(d[key])
         return d
 
@@ -114,20 +180,36 @@ class RunSpec:
 
     @property
     def digest(self) -> str:
-        """SHA-1 of the spec: a stored run counts as done only for the very same spec."""
+        """SHA-1 of the whole spec: a stored run with this digest is exactly this run."""
         return hashlib.sha1(self.to_json().encode()).hexdigest()
+
+    @property
+    def identity(self) -> str:
+        """SHA-1 of the spec without its end time: runs of one identity are one trajectory,
+        and a stored run can be extended to any later end time of the same identity."""
+        d = self.to_dict()
+        d.pop("t_end")
+        return hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()
+
+    def with_t_end(self, t_end: float) -> "RunSpec":
+        return dataclasses.replace(self, t_end=float(t_end))
 
     @classmethod
     def from_dict(cls, d: dict) -> "RunSpec":
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"unknown RunSpec fields {unknown}")
         return cls(**d)
 
 
 @dataclass(frozen=True)
 class RunSet:
-    """The runs that go into one HDF5 file; ``kind`` says which figures read it."""
+    """The runs that go into one HDF5 file; ``kind`` (a ``PARTS`` name) says which figures
+    read it."""
 
     name: str
-    kind: str  # "dynamics", "profiles" or "phase"
+    kind: str
     runs: tuple
     description: str = ""
     meta: dict = field(default_factory=dict)
@@ -140,22 +222,23 @@ class RunSet:
                 seen.append(r.label)
         return seen
 
+    def core_seconds(self, done_steps=None) -> float:
+        """Estimated CPU seconds of the runs, less what ``done_steps`` {name: step} holds."""
+        done_steps = done_steps or {}
+        return sum(r.core_seconds(done_steps.get(r.name, 0)) for r in self.runs)
+
 
 def make_run(label, seed, *, nx, ny, p0, zeta, t_end, dt=0.01, per_decade=12,
              snapshot_times=(), profile_times=(), name=None, **scene_fields) -> RunSpec:
-    """A ``RunSpec`` from physical parameters; record times are log-spaced from t = 0.1."""
+    """A ``RunSpec`` from physical parameters; records log-spaced from t = 0.1."""
     scene = Scene(nx=nx, ny=ny, p0=p0, zeta=zeta, seed=seed, dt=dt, **scene_fields)
-    n_end = steps_of(t_end, dt)
-    record = log_record_steps(n_end, per_decade=per_decade, first=max(1, steps_of(0.1, dt)))
-    snaps = [steps_of(t, dt) for t in snapshot_times if t <= t_end]
-    profs = [steps_of(t, dt) for t in profile_times if t <= t_end]
-    # every snapshot and profile time is also a record time, so the figures can quote S etc.
-    record = np.unique(np.concatenate([record, snaps, profs]).astype(np.int64))
-    track = max(1, min(steps_of(1.0, dt) if 1.0 >= dt else 1, n_end or 1))
-    name = name or f"{label}_p{p0:g}_z{zeta:g}_s{seed}"
-    return RunSpec(name=name, label=str(label), scene=scene.to_dict(), t_end=float(t_end),
-                   record_steps=tuple(record.tolist()), snapshot_steps=tuple(snaps),
-                   profile_steps=tuple(profs), track_steps=track)
+    track = max(1, steps_of(1.0, dt)) if dt <= 1.0 else 1
+    return RunSpec(name=name or f"{label}_s{seed}", label=str(label), scene=scene.to_dict(),
+                   t_end=float(t_end), record_per_decade=int(per_decade),
+                   record_first=max(1, steps_of(0.1, dt)) if dt <= 0.1 else 1,
+                   snapshot_steps=tuple(steps_of(t, dt) for t in snapshot_times),
+                   profile_steps=tuple(steps_of(t, dt) for t in profile_times),
+                   track_steps=track)
 
 
 def parse_sets(text: str) -> list:
@@ -174,112 +257,128 @@ def parse_sets(text: str) -> list:
     return out
 
 
-# --------------------------------------------------------------------------- presets
+# --------------------------------------------------------------------------- parts and presets
 @dataclass(frozen=True)
-class Preset:
-    """Sizes, times and run counts of one reproduction (see ``PRESETS``)."""
+class Part:
+    """One part of a reproduction: parameter points x seeds at one size, to one end time.
+
+    ``points``: (label, p0, zeta) for every parameter point; ``None`` for the dynamics and
+    snapshot parts, which take the Fig. 2 sets (or ``--sets``; snapshots the first set only).
+    """
 
     name: str
-    dyn_size: int
-    dyn_seeds: int
-    dyn_t: float
-    snapshot_times: tuple  # Fig. 1b (and Fig. 3 from the first)
-    prof_size: int
-    prof_seeds: int
-    prof_t: tuple  # times at which the profiles are pooled
-    prof_from_dynamics: bool  # pool the profiles in the dynamics runs of set A (no extra runs)
-    phase_size: int
-    phase_seeds: int
-    phase_t: float
-    phase_p0: tuple
-    phase_zeta: tuple
-    resume_default: bool
-    note: str = ""
+    size: int
+    seeds: int
+    t_end: float
+    points: tuple | None = None
+    snapshot_times: tuple = ()
+    profile_times: tuple = ()
+    per_decade: int = 12
+    figures: str = ""
 
+
+def _grid(p0s, zetas):
+    return tuple((f"p{p:g}_z{z:g}", float(p), float(z)) for p in p0s for z in zetas)
+
+
+#: The zeta grid of the paper's zeta_c scan: steps of 0.01 from 0 to -0.1, where the T1 onset
+#: lies for every p0 in the quick sweep (-0.0125 to -0.0875 at 16x16, t = 300; a larger tissue
+#: or a later time can only move it towards 0), then coarser to -0.2.
+ZETAC_ZETA = tuple(np.round(np.concatenate([np.arange(0.0, -0.1001, -0.01),
+                                            [-0.12, -0.15, -0.2]]), 3).tolist())
+ZETAC_P0 = (3.0, 3.2, 3.4, 3.6, 3.8)
+SETC_P0 = (3.4, 3.5, 3.6, 3.8)
+
+
+def _setc(p0s, zeta=-0.1):
+    return tuple((f"C{p:g}", float(p), float(zeta)) for p in p0s)
+
+
+_PROFILE_POINT = (("P", 3.2, -0.18),)
 
 PRESETS = {
-    # about 1.8e9 cell-steps: ~2 minutes on 2 idle cores (measured: docs/reproducing.md)
-    "quick": Preset(
-        name="quick", dyn_size=24, dyn_seeds=4, dyn_t=2000.0, snapshot_times=(300.0, 2000.0),
-        prof_size=24, prof_seeds=4, prof_t=(300.0, 1000.0), prof_from_dynamics=True,
-        phase_size=16, phase_seeds=1, phase_t=300.0,
-        phase_p0=(3.0, 3.2, 3.4, 3.6, 3.8),
-        phase_zeta=(0.0, -0.025, -0.05, -0.075, -0.1, -0.125, -0.15, -0.2, -0.25, -0.3),
-        resume_default=False,
-        note="24x24 dynamics (4 runs a set, t = 2000), profiles from set A at t = 300 and 1000, "
-             "16x16 sweep (1 run a point, t = 300)"),
-    # the paper's sizes, run counts and times: hours to days of CPU, resumable
-    "paper": Preset(
-        name="paper", dyn_size=32, dyn_seeds=10, dyn_t=4.0e5, snapshot_times=(1.0e3, 1.0e4),
-        prof_size=64, prof_seeds=20, prof_t=(1000.0,), prof_from_dynamics=False,
-        phase_size=32, phase_seeds=3, phase_t=1.0e4,
-        phase_p0=tuple(np.round(np.arange(3.0, 3.81, 0.1), 2).tolist()),
-        phase_zeta=tuple(np.round(np.arange(0.0, -0.301, -0.02), 3).tolist()),
+    # the paper's sizes, run counts and times; resumable, each part alone with --only
+    "paper": dict(
         resume_default=True,
-        note="32x32 dynamics (10 runs a set, t = 4e5), 64x64 profiles (20 runs, t = 1000), "
-             "32x32 sweep (3 runs a point, t = 1e4)"),
-    # the tests' ensemble: seconds
-    "tiny": Preset(
-        name="tiny", dyn_size=8, dyn_seeds=2, dyn_t=5.0, snapshot_times=(2.0, 5.0),
-        prof_size=8, prof_seeds=2, prof_t=(5.0,), prof_from_dynamics=True,
-        phase_size=8, phase_seeds=1, phase_t=5.0, phase_p0=(3.2, 3.6), phase_zeta=(0.0, -0.3),
-        resume_default=False, note="8x8 tissues, t = 5: for the tests"),
+        note="the paper's sizes and times: 64x64 profiles (20 runs, t = 1e3), 32x32 snapshots "
+             "(t = 1e3, 1e4), 32x32 set-C scan (3 runs a p0, t = 1e4), 32x32 zeta_c scan "
+             "(3 runs a point, t = 3e3), 32x32 Fig. 2 (3 sets x 10 runs, t = 4e4)",
+        parts=dict(
+            profiles=Part("profiles", 64, 20, 1000.0, _PROFILE_POINT, profile_times=(1000.0,),
+                          per_decade=6, figures="Figs. 4, 5b"),
+            snapshots=Part("snapshots", 32, 1, 1.0e4, None, snapshot_times=(1.0e3, 1.0e4),
+                           figures="Figs. 1b, 1c, 3"),
+            setc=Part("setc", 32, 3, 1.0e4, _setc(SETC_P0), figures="set-C scan"),
+            zetac=Part("zetac", 32, 3, 3000.0, _grid(ZETAC_P0, ZETAC_ZETA), per_decade=6,
+                       figures="phase diagram, zeta_c(p0)"),
+            dynamics=Part("dynamics", 32, 10, 4.0e4, None, figures="Figs. 1c, 2"),
+        )),
+    # minutes on two cores: the same parts, smaller and shorter
+    "quick": dict(
+        resume_default=False,
+        note="24x24 profiles (4 runs, t = 300, 1e3), 24x24 snapshots (t = 300, 2e3), 16x16 set-C "
+             "scan (2 runs a p0, t = 1e3), 16x16 zeta_c scan (2 runs a point, t = 300), 24x24 "
+             "Fig. 2 (3 sets x 4 runs, t = 2e3)",
+        parts=dict(
+            profiles=Part("profiles", 24, 4, 1000.0, _PROFILE_POINT,
+                          profile_times=(300.0, 1000.0), per_decade=6, figures="Figs. 4, 5b"),
+            snapshots=Part("snapshots", 24, 1, 2000.0, None, snapshot_times=(300.0, 2000.0),
+                           figures="Figs. 1b, 1c, 3"),
+            setc=Part("setc", 16, 2, 1000.0, _setc(SETC_P0), figures="set-C scan"),
+            zetac=Part("zetac", 16, 2, 300.0,
+                       _grid((3.0, 3.4, 3.8), (0.0, -0.02, -0.04, -0.06, -0.08, -0.1, -0.15)),
+                       per_decade=6, figures="phase diagram, zeta_c(p0)"),
+            dynamics=Part("dynamics", 24, 4, 2000.0, None, figures="Figs. 1c, 2"),
+        )),
+    # the tests' ensembles: seconds
+    "tiny": dict(
+        resume_default=False, note="8x8 tissues, t <= 5: for the tests",
+        parts=dict(
+            profiles=Part("profiles", 8, 2, 5.0, (("P", 3.6, -0.3),), profile_times=(3.0, 5.0),
+                          per_decade=6, figures="Figs. 4, 5b"),
+            snapshots=Part("snapshots", 8, 1, 5.0, None, snapshot_times=(2.0, 5.0),
+                           figures="Figs. 1b, 1c, 3"),
+            setc=Part("setc", 8, 2, 3.0, _setc((3.4, 3.8), -0.3), figures="set-C scan"),
+            zetac=Part("zetac", 8, 2, 3.0, _grid((3.2, 3.8), (0.0, -0.3, -0.6)), per_decade=6,
+                       figures="phase diagram, zeta_c(p0)"),
+            dynamics=Part("dynamics", 8, 2, 5.0, None, figures="Figs. 1c, 2"),
+        )),
 }
 
 
-def dynamics_set(p: Preset, sets=FIG2_SETS) -> RunSet:
+def part_set(preset: str, part: str, sets=FIG2_SETS, t_end: float | None = None) -> RunSet:
+    """The ``RunSet`` of one part of a preset; ``t_end`` overrides the part's end time."""
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r}; known are {sorted(PRESETS)}")
+    if part not in PARTS:
+        raise ValueError(f"unknown part {part!r}; known are {PARTS}")
+    p = PRESETS[preset]["parts"][part]
+    t_end = p.t_end if t_end is None else float(t_end)
+    points = p.points
+    if points is None:
+        points = tuple(sets) if part == "dynamics" else tuple(sets[:1])
     runs = []
-    for label, p0, zeta in sets:
-        for seed in range(p.dyn_seeds):
-            prof = p.prof_t if (p.prof_from_dynamics and label == sets[0][0]) else ()
-            runs.append(make_run(label, seed, nx=p.dyn_size, ny=p.dyn_size, p0=p0, zeta=zeta,
-                                 t_end=p.dyn_t, snapshot_times=p.snapshot_times,
-                                 profile_times=prof))
-    desc = (f"Figs. 1b, 1c, 2, 3 of Rozman et al. (PRL 2023): {len(sets)} parameter sets "
-            f"({', '.join(f'{l}: p0={a:g}, zeta={b:g}' for l, a, b in sets)}) x {p.dyn_seeds} "
-            f"seeds, {p.dyn_size}x{p.dyn_size} cells, t = 0..{p.dyn_t:g}")
-    return RunSet("dynamics", "dynamics", tuple(runs), desc,
-                  dict(sets=[list(s) for s in sets], preset=p.name,
-                       profile_label=sets[0][0] if p.prof_from_dynamics else None))
+    for label, p0, zeta in points:
+        for seed in range(p.seeds):
+            runs.append(make_run(label, seed, nx=p.size, ny=p.size, p0=p0, zeta=zeta,
+                                 t_end=t_end, per_decade=p.per_decade,
+                                 snapshot_times=p.snapshot_times,
+                                 profile_times=p.profile_times))
+    point_text = ", ".join(f"{lab}: p0={a:g}, zeta={b:g}" for lab, a, b in points[:6])
+    if len(points) > 6:
+        point_text += f", ... ({len(points)} points)"
+    desc = (f"{p.figures} ({part}): {len(points)} parameter point(s) ({point_text}) x "
+            f"{p.seeds} seed(s), {p.size}x{p.size} cells, t = 0..{t_end:g}")
+    meta = dict(preset=preset, part=part, points=[list(x) for x in points], size=p.size,
+                seeds=p.seeds, t_end=t_end, figures=p.figures,
+                snapshot_times=list(p.snapshot_times), profile_times=list(p.profile_times))
+    if part == "zetac":
+        meta.update(p0=sorted({x[1] for x in points}),
+                    zeta=sorted({x[2] for x in points}, reverse=True))
+    return RunSet(part, part, tuple(runs), desc, meta)
 
 
-def profiles_set(p: Preset, p0=3.2, zeta=-0.18) -> RunSet:
-    runs = tuple(make_run("P", seed, name=f"P_s{seed}", nx=p.prof_size, ny=p.prof_size, p0=p0, zeta=zeta,
-                          t_end=max(p.prof_t), snapshot_times=p.prof_t, profile_times=p.prof_t,
-                          per_decade=6)
-                 for seed in range(p.prof_seeds))
-    desc = (f"Figs. 4, 5b: profiles around +1 defects, {p.prof_seeds} runs of "
-            f"{p.prof_size}x{p.prof_size} cells, p0 = {p0:g}, zeta = {zeta:g}, at t = "
-            f"{', '.join(f'{t:g}' for t in p.prof_t)}")
-    return RunSet("profiles", "profiles", runs, desc,
-                  dict(preset=p.name, profile_label="P", p0=p0, zeta=zeta))
-
-
-def phase_set(p: Preset) -> RunSet:
-    runs = []
-    for p0 in p.phase_p0:
-        for zeta in p.phase_zeta:
-            for seed in range(p.phase_seeds):
-                label = f"p{p0:g}_z{zeta:g}"
-                runs.append(make_run(label, seed, nx=p.phase_size, ny=p.phase_size, p0=p0,
-                                     zeta=zeta, t_end=p.phase_t, per_decade=6,
-                                     name=f"{label}_s{seed}"))
-    desc = (f"Phase diagram: p0 in {list(p.phase_p0)} x zeta in {list(p.phase_zeta)}, "
-            f"{p.phase_seeds} seed(s) a point, {p.phase_size}x{p.phase_size} cells, "
-            f"measured at t = {p.phase_t:g}")
-    return RunSet("phase", "phase", tuple(runs), desc,
-                  dict(preset=p.name, p0=list(p.phase_p0), zeta=list(p.phase_zeta),
-                       t_measure=p.phase_t))
-
-
-def preset_sets(name: str, sets=FIG2_SETS, which=("dynamics", "profiles", "phase")) -> list:
-    """The run sets of a preset (``which`` picks among dynamics, profiles, phase)."""
-    p = PRESETS[name]
-    out = []
-    if "dynamics" in which:
-        out.append(dynamics_set(p, sets))
-    if "profiles" in which and not p.prof_from_dynamics:
-        out.append(profiles_set(p))
-    if "phase" in which:
-        out.append(phase_set(p))
-    return out
+def preset_sets(name: str, sets=FIG2_SETS, which=PARTS, t_end=None) -> list:
+    """The run sets of a preset, in ``PARTS`` order; ``t_end``: {part: end time} overrides."""
+    t_end = t_end or {}
+    return [part_set(name, part, sets, t_end.get(part)) for part in PARTS if part in which]
