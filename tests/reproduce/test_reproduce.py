@@ -1,5 +1,6 @@
-"""The reproduction pipeline on a tiny ensemble: Dask local cluster, HDF5 records, resume,
-checkpoints, figures and the claims table. 8x8 tissues, t = 5: seconds once compiled."""
+"""The reproduction pipeline on tiny ensembles: Dask local cluster, HDF5 records, resume,
+extension to a later end time, figures, the claims table, the command line (also over TLS).
+8x8 tissues, t <= 5: seconds once compiled."""
 import json
 from pathlib import Path
 
@@ -12,6 +13,7 @@ pytest.importorskip("distributed")
 import vertex_env  # noqa: E402
 from vertex_env import cli  # noqa: E402
 from vertex_env.reproduce import analysis, figures, record, spec, store  # noqa: E402
+from vertex_env.reproduce.claims import write_claims  # noqa: E402
 from vertex_env.reproduce.ensemble import ensemble_client, run_ensemble, warm_up  # noqa: E402
 
 SETS = [("A", 3.2, -0.18), ("B", 3.6, -0.3)]
@@ -27,7 +29,7 @@ def client():
 @pytest.fixture(scope="module")
 def tiny():
     """The tiny dynamics run set: 2 parameter sets x 2 seeds, 8x8 cells, t = 5."""
-    return spec.dynamics_set(spec.PRESETS["tiny"], SETS)
+    return spec.part_set("tiny", "dynamics", SETS)
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +37,7 @@ def full_file(client, tiny, tmp_path_factory):
     path = tmp_path_factory.mktemp("full") / "dynamics.h5"
     summary = run_ensemble(tiny, path, client, resume=False, progress=False)
     assert sorted(summary["ran"]) == sorted(r.name for r in tiny.runs)
-    assert not summary["errors"]
+    assert not summary["errors"] and not summary["extended"]
     return path
 
 
@@ -50,49 +52,54 @@ def _all_datasets(path):
     return out
 
 
+def _assert_same_data(a_path, b_path):
+    a, b = _all_datasets(a_path), _all_datasets(b_path)
+    assert a.keys() == b.keys()
+    for key in a:
+        assert a[key].dtype == b[key].dtype and a[key].tobytes() == b[key].tobytes(), key
+
+
 def test_tiny_ensemble_writes_a_self_describing_hdf5(full_file, tiny):
     with h5py.File(full_file, "r") as f:
-        assert f.attrs["format"] == "vertex_env-reproduce"
+        assert f.attrs["format"] == "vertex_env-reproduce" and f.attrs["format_version"] == 2
         assert "Units" in f.attrs["README"] and f.attrs["kind"] == "dynamics"
         names = sorted(f["runs"])
         assert names == sorted(r.name for r in tiny.runs)
         for name in names:
             g = f["runs"][name]
             assert g.attrs["complete"] and g.attrs["status"] == "complete"
+            assert g.attrs["cpu_s"] > 0 and json.loads(g.attrs["extended_from"]) == []
             scene = vertex_env.Scene.from_dict(json.loads(g.attrs["scene"]))
             assert (scene.nx, scene.ny) == (8, 8)
             rec = g["records"]
             t = rec["time"][:]
             assert t[0] == 0.0 and t[-1] == pytest.approx(5.0) and np.all(np.diff(t) > 0)
+            assert sorted(rec) == sorted(record.RECORDS)
             for key in record.RECORDS:
-                ds = rec[key]
-                assert ds.shape[0] == len(t)
-                assert ds.attrs["units"] and ds.attrs["description"]
+                assert rec[key].shape[0] == len(t)
+                assert rec[key].attrs["units"] and rec[key].attrs["description"]
             assert rec["msd"][0] == 0.0 and np.all(rec["msd"][1:] > 0)
             assert np.allclose(rec["side_fraction"][:].sum(axis=1), 1.0)
-            assert np.allclose(rec["e_total"], rec["e_vm"][:] + rec["line_tension"][:])
+            assert np.all((rec["order_kappa"][:] >= 0) & (rec["order_kappa"][:] <= 1))
+            count, undone = rec["t1_count"][:], rec["t1_undone"][:]
+            assert np.all(np.diff(count) >= 0) and np.all(undone <= count)
+            assert np.allclose(rec["t1_undone_fraction"][count > 0],
+                               undone[count > 0] / count[count > 0])
             assert list(rec["defect_counts"].attrs["charges"]) == list(record.CHARGES)
-            snaps = g["snapshots"]
-            assert sorted(int(s) for s in snaps) == [200, 500]
-            snap = snaps["500"]
-            nc = len(snap["cell_offsets"]) - 1
-            assert nc == 64 and snap["cell_area"].shape == (nc,)
-            assert np.sum(snap["cell_area"][:]) == pytest.approx(np.prod(snap.attrs["box"]))
-            for key in record.SNAPSHOT_FIELDS:
-                assert snap[key].attrs["units"] is not None
-            if g.attrs["label"] == "A":  # the first set pools the profiles (tiny, like quick)
-                prof = g["profiles"]["500"]
-                assert prof["junction_moments"].shape[1] == 6
-            else:
-                assert len(g["profiles"]) == 0
+            assert len(g["snapshots"]) == 0 and len(g["profiles"]) == 0
+    states = store.states_dir_for(full_file)
+    assert sorted(p.name for p in states.iterdir()) == sorted(f"{r.name}@500.npz"
+                                                              for r in tiny.runs)
 
 
-def test_resume_skips_finished_runs(full_file, client, tiny):
+def test_resume_skips_finished_runs_and_leaves_the_file_alone(full_file, client, tiny):
     before = _all_datasets(full_file)
     summary = run_ensemble(tiny, full_file, client, resume=True, progress=False)
     assert summary["ran"] == [] and sorted(summary["skipped"]) == sorted(r.name for r in tiny.runs)
     after = _all_datasets(full_file)
     assert before.keys() == after.keys()
+    for key in before:
+        assert before[key].tobytes() == after[key].tobytes(), key
 
 
 def test_killed_then_resumed_gives_the_same_data(full_file, client, tiny, tmp_path):
@@ -106,80 +113,185 @@ def test_killed_then_resumed_gives_the_same_data(full_file, client, tiny, tmp_pa
         g.attrs["complete"] = False
     rest = run_ensemble(tiny, path, client, resume=True, progress=False)
     assert sorted(rest["ran"]) == sorted(r.name for r in tiny.runs if r.name not in first)
-    a, b = _all_datasets(full_file), _all_datasets(path)
-    assert a.keys() == b.keys()
-    for key in a:
-        assert a[key].tobytes() == b[key].tobytes(), key
+    _assert_same_data(full_file, path)
 
 
-def test_checkpointed_run_continues_bit_identically(tiny, tmp_path):
-    run = tiny.runs[2]
-    whole = record.run_one(run)
-    cut = record.run_one(run, checkpoint_dir=tmp_path, checkpoint_every=0, stop_after_step=250)
-    assert cut["status"] == "interrupted" and record.checkpoint_path(tmp_path, run).exists()
-    resumed = record.run_one(run, checkpoint_dir=tmp_path, checkpoint_every=0)
-    assert resumed["status"] == "complete" and resumed["resumed_from"] >= 250
-    for key, value in whole["records"].items():
-        assert value.tobytes() == resumed["records"][key].tobytes(), key
-    for step, snap in whole["snapshots"].items():
-        for key in record.SNAPSHOT_FIELDS:
-            assert np.asarray(snap[key]).tobytes() == np.asarray(
-                resumed["snapshots"][step][key]).tobytes(), key
+def test_a_larger_end_time_extends_the_stored_runs(full_file, client, tmp_path):
+    """Runs to t = 2, then --resume to t = 5: the same bytes as runs straight to t = 5."""
+    path = tmp_path / "dynamics.h5"
+    short = spec.part_set("tiny", "dynamics", SETS, t_end=2.0)
+    run_ensemble(short, path, client, resume=False, progress=False)
+    with h5py.File(path, "r") as f:
+        assert {float(g.attrs["t_end"]) for g in f["runs"].values()} == {2.0}
+    longer = spec.part_set("tiny", "dynamics", SETS)
+    summary = run_ensemble(longer, path, client, resume=True, progress=False)
+    assert sorted(summary["extended"]) == sorted(r.name for r in longer.runs)
+    assert summary["redone"] == {} and not summary["errors"]
+    _assert_same_data(full_file, path)
+    with h5py.File(path, "r") as f:
+        g = f["runs"][longer.runs[0].name]
+        assert json.loads(g.attrs["extended_from"]) == [2.0] and g.attrs["steps"] == 500
+        assert "pending" not in f
+    states = store.states_dir_for(path)
+    assert sorted(p.name for p in states.iterdir()) == sorted(f"{r.name}@500.npz"
+                                                              for r in longer.runs)
 
 
-def test_pooled_correlation_matches_the_observables(full_file):
-    """C_phi,gamma from the stored junction moments equals observables.DefectProfiles'."""
-    runs = [r for r in store.read_runs(full_file) if r.profile_steps]
-    for r in runs:
-        p = r.profile(r.profile_steps[0])
-        mine = analysis.correlation_from_moments(p["junction_moments"])
-        assert np.allclose(mine, p["C_phi_gamma"], equal_nan=True, atol=1e-9)
-        assert np.array_equal(p["junction_moments"][:, 0], p["junction_counts"])
+def test_a_missing_end_state_redoes_the_run_with_the_same_result(full_file, client, tmp_path):
+    path = tmp_path / "dynamics.h5"
+    short = spec.part_set("tiny", "dynamics", SETS, t_end=2.0)
+    run_ensemble(short, path, client, resume=False, progress=False)
+    victim = short.runs[1].name
+    (store.states_dir_for(path) / f"{victim}@200.npz").unlink()
+    summary = run_ensemble(spec.part_set("tiny", "dynamics", SETS), path, client, resume=True,
+                           progress=False)
+    assert list(summary["redone"]) == [victim] and victim not in summary["extended"]
+    _assert_same_data(full_file, path)
+
+
+def test_a_tampered_end_state_is_refused_not_used(client, tmp_path):
+    path = tmp_path / "snapshots.h5"
+    short = spec.part_set("tiny", "snapshots", t_end=2.0)
+    run_ensemble(short, path, client, resume=False, progress=False)
+    state_file = store.states_dir_for(path) / f"{short.runs[0].name}@200.npz"
+    raw = bytearray(state_file.read_bytes())
+    raw[len(raw) // 2] ^= 0x01
+    state_file.write_bytes(bytes(raw))
+    summary = run_ensemble(spec.part_set("tiny", "snapshots"), path, client, resume=True,
+                           progress=False)
+    assert summary["ran"] == [] and "CheckpointError" in summary["errors"][short.runs[0].name]
+    with h5py.File(path, "r") as f:  # the stored run is untouched
+        assert float(f["runs"][short.runs[0].name].attrs["t_end"]) == 2.0
+
+
+def test_an_interrupted_extension_is_recovered(full_file, client, tmp_path):
+    """A kill between writing the extended group and moving it leaves it under /pending."""
+    path = tmp_path / "dynamics.h5"
+    names = [r.name for r in spec.part_set("tiny", "dynamics", SETS).runs]
+    run_ensemble(spec.part_set("tiny", "dynamics", SETS), path, client, resume=False,
+                 progress=False)
+    with h5py.File(path, "a") as f:
+        f.require_group("pending")
+        f.move(f"runs/{names[0]}", f"pending/{names[0]}")
+    assert store.recover(path) == [names[0]]
+    _assert_same_data(full_file, path)
+
+
+def test_older_format_is_refused(tmp_path):
+    path = tmp_path / "old.h5"
+    with h5py.File(path, "w") as f:
+        f.attrs["format"] = "vertex_env-reproduce"
+        f.attrs["format_version"] = 1
+        f.require_group("runs")
+    with pytest.raises(store.StoreError, match="format version 1"):
+        store.read_runs(path)
 
 
 def _png(path):
-    data = path.read_bytes()
+    data = Path(path).read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 2000, path
 
 
 def test_phase_diagram_and_claims_from_stored_data(full_file, client, tmp_path):
-    phase = spec.phase_set(spec.PRESETS["tiny"])
-    phase_path = tmp_path / "phase.h5"
-    run_ensemble(phase, phase_path, client, resume=False, progress=False)
-    grid = analysis.phase_grid(phase_path)
-    assert grid["non_hex"].shape == (2, 2) and grid["zeta"][0] == 0.0
-    _png(figures.phase(phase_path, tmp_path / "phase.png"))
-    from vertex_env.reproduce.claims import write_claims
-
-    text = write_claims({"dynamics": full_file, "phase": phase_path},
+    zc = spec.part_set("tiny", "zetac")
+    zc_path = tmp_path / "zetac.h5"
+    run_ensemble(zc, zc_path, client, resume=False, progress=False)
+    scan = analysis.zetac_scan(zc_path)
+    assert scan["non_hex"].shape == (2, 3) and list(scan["zeta"]) == [0.0, -0.3, -0.6]
+    assert not scan["any_t1"][:, 0].any()  # zeta = 0: passive, no T1 in t = 3
+    assert scan["any_t1"][:, 2].all()
+    assert np.all(scan["zeta_c"][-1] < 0) and np.all(scan["zeta_c_lo"][-1] >= -0.6)
+    _png(figures.phase(zc_path, tmp_path / "phase.png"))
+    text = write_claims({"dynamics": full_file, "zetac": zc_path},
                         tmp_path / "claims.md").read_text()
-    assert "| claim (paper) |" in text and "3.81" in text and "\u03b6_c" in text
+    lines = {row.split(" | ")[0].lstrip("| "): row for row in text.splitlines()
+             if row.startswith("| ") and "---" not in row}
+    assert "sanity check" in lines["Above a threshold \u03b6_c < 0 cells stay six-sided"]
+    assert "reproduction" in lines["\\|\u03b6_c\\| decreases as p0 grows"]
+    assert all(row.count(" | ") == 5 for row in lines.values())  # pipes in cells escaped
+    vortex = next(v for k, v in lines.items() if "long-lived +1 vortex" in k)
+    # the tiny runs end at t = 5, so no +1 defect counts: vortices are counted from t = 300
+    assert "(records t >= 300): 0 of 0" in vortex and "8x8, 2 runs a set, t = 5" in vortex
+    runs = store.read_runs(full_file)
+    assert sum(int(np.sum(r.records["n_vortex"])) for r in runs) > 0
 
 
 def test_cli_reproduce_tiny_on_a_given_scheduler(tmp_path, client):
     out = tmp_path / "cli"
     address = client.scheduler.address
-    code = cli.main(["reproduce", "--tiny", "--out", str(out), "--scheduler", address,
-                     "--only", "dynamics", "--no-progress", "--no-figures",
-                     "--sets", "A=3.2:-0.18,B=3.6:-0.3"])
-    assert code == 0
-    assert (out / "dynamics.h5").exists()
+    args = ["reproduce", "--tiny", "--out", str(out), "--scheduler", address, "--no-progress"]
+    code = cli.main(args + ["--only", "dynamics,snapshots", "--no-figures",
+                            "--sets", "A=3.2:-0.18,B=3.6:-0.3"])
+    assert code == 0 and (out / "dynamics.h5").exists() and (out / "snapshots.h5").exists()
     report = json.loads((out / "report.json").read_text())
     assert len(report["parts"]["dynamics"]["ran"]) == 4
-    code = cli.main(["reproduce", "--tiny", "--out", str(out), "--scheduler", address, "--resume",
-                     "--only", "dynamics", "--no-progress", "--no-figures",
-                     "--sets", "A=3.2:-0.18,B=3.6:-0.3"])
+    assert len(report["parts"]["snapshots"]["ran"]) == 1
+    code = cli.main(args + ["--resume", "--only", "dynamics", "--no-figures",
+                            "--sets", "A=3.2:-0.18,B=3.6:-0.3"])
     assert code == 0
-    report = json.loads((out / "report.json").read_text())
-    assert report["parts"]["dynamics"]["ran"] == []
-    code = cli.main(["reproduce", "--tiny", "--out", str(out), "--figures-only", "--only", "fig"])
-    assert code == 2  # --only names parts, not figures
-    # the figures come from the stored file alone: nothing is run again
+    assert json.loads((out / "report.json").read_text())["parts"]["dynamics"]["ran"] == []
+    assert cli.main(args + ["--only", "fig"]) == 2  # --only names parts, not figures
+    assert cli.main(args + ["--t-end", "2.5"]) == 2  # off the tracking grid
+    assert cli.main(args + ["--tls-cert", "x.pem"]) == 2  # the TLS files go together
+    # the figures come from the stored files alone: nothing is run again
     assert cli.main(["reproduce", "--tiny", "--out", str(out), "--figures-only"]) == 0
     report = json.loads((out / "report.json").read_text())
     assert report["parts"] == {}
-    assert sorted(report["figures"]) == ["fig1b", "fig1c", "fig2", "fig3", "fig4", "fig5b"]
+    assert sorted(report["figures"]) == ["fig1b", "fig1c", "fig2", "fig3"]
     for path in report["figures"].values():
-        _png(Path(path))
+        _png(path)
+    captions = (out / "figures" / "captions.md").read_text()
+    assert "core-hours" in captions and f"--only snapshots --out {out}" in captions
     assert (out / "claims.md").exists()
-    assert cli.main(["reproduce", "--tiny", "--only", "nonsense", "--out", str(out)]) == 2
+
+
+def test_cli_estimate_counts_what_is_left(tmp_path, capsys, client):
+    out = tmp_path / "est"
+    assert cli.main(["reproduce", "--paper", "--estimate", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    rows = {line.split()[0]: line for line in text.splitlines()}
+    assert set(rows) == set(spec.PARTS) | {"total"}
+    assert "30 runs to do" in rows["dynamics"] and "20 runs to do" in rows["profiles"]
+    hours = float(rows["dynamics"].split("runs to do (0 stored),")[1].split()[0])
+    assert hours == pytest.approx(30 * 4e6 / 9585 * spec.RECORDING_OVERHEAD / 3600, rel=3e-3)
+    # with the tiny dynamics stored to t = 2, extending to t = 5 costs three fifths
+    assert cli.main(["reproduce", "--tiny", "--only", "dynamics", "--t-end", "2",
+                     "--out", str(out), "--scheduler", client.scheduler.address,
+                     "--no-progress", "--no-figures"]) == 0
+    capsys.readouterr()
+    assert cli.main(["reproduce", "--tiny", "--only", "dynamics", "--resume", "--estimate",
+                     "--out", str(out)]) == 0
+    line = capsys.readouterr().out.splitlines()[0]
+    assert "6 runs to do (0 stored)" in line
+    full = spec.part_set("tiny", "dynamics").core_seconds() / 3600
+    assert float(line.split(",")[1].split()[0]) == pytest.approx(0.6 * full, rel=1e-3)
+
+
+def _write_pem(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+def test_cli_over_tls_with_client_certificates(tmp_path):
+    """A TLS scheduler accepts the run with the certificates and refuses it without."""
+    from distributed import LocalCluster
+    from distributed.security import Security
+
+    sec = Security.temporary()  # a throw-away CA and certificate, in memory
+    ca = _write_pem(tmp_path, "ca.pem", sec.tls_ca_file)
+    cert = _write_pem(tmp_path, "cert.pem", sec.tls_client_cert)
+    key = _write_pem(tmp_path, "key.pem", sec.tls_client_key)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tls",
+                      security=sec, dashboard_address=None) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tls://")
+        out = tmp_path / "tls"
+        code = cli.main(["reproduce", "--tiny", "--only", "snapshots", "--out", str(out),
+                         "--scheduler", address, "--tls-ca-file", ca, "--tls-cert", cert,
+                         "--tls-key", key, "--no-progress", "--no-figures"])
+        assert code == 0 and (out / "snapshots.h5").exists()
+        from distributed import Client
+
+        with pytest.raises(TypeError, match="TLS"):
+            Client(address, timeout="3s")  # no certificate: no connection

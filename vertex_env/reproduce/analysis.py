@@ -13,7 +13,7 @@ import warnings
 import numpy as np
 
 from ..observables.profiles import DefectProfiles, correlation_from_moments
-from .store import by_label, read_runs
+from .store import read_runs
 
 _T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
          2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
@@ -214,6 +214,42 @@ def onset_times(t_end: float) -> list:
     return sorted({m for m in marks if m < t_end * (1 - 1e-9)} | {float(t_end)})
 
 
+def onset_bracket(zeta, first_t1, t) -> dict:
+    """zeta_c at time ``t`` from the first-T1 times ``first_t1`` (len(zeta), seeds) of the runs
+    at the grid ``zeta`` (sorted from the largest down; inf: no T1 at all).
+
+    Each seed's bracket is (the last zeta without a T1 by t, the first with one), scanning
+    down; returns ``zeta_c`` (mean of the seeds' midpoints), ``lo`` / ``hi`` (lowest and
+    highest bracket end), ``n`` (seeds with a bracket) and ``status`` ("in" when every seed has
+    one, else which of "above" (a T1 already at the largest zeta), "below" (none) occurred).
+    """
+    zeta = np.asarray(zeta, float)
+    if np.any(np.diff(zeta) >= 0):
+        raise ValueError("zeta must be sorted from the largest down")
+    first_t1 = np.asarray(first_t1, float).reshape(len(zeta), -1)
+    mids, lows, highs, states = [], [], [], set()
+    for s in range(first_t1.shape[1]):
+        if np.isnan(first_t1[:, s]).any():
+            states.add("missing")  # a run not stored (yet): this seed says nothing
+            continue
+        hit = np.flatnonzero(first_t1[:, s] <= t)
+        if len(hit) == 0:
+            states.add("below")
+        elif hit[0] == 0:
+            states.add("above")
+        else:
+            j = hit[0]
+            mids.append(0.5 * (zeta[j - 1] + zeta[j]))
+            lows.append(zeta[j])
+            highs.append(zeta[j - 1])
+    n = len(mids)
+    if n:
+        states.add("in")
+    nan = float("nan")
+    return dict(zeta_c=float(np.mean(mids)) if n else nan, lo=float(min(lows)) if n else nan,
+                hi=float(max(highs)) if n else nan, n=n, status="+".join(sorted(states)))
+
+
 def zetac_scan(path, times=None) -> dict:
     """The zeta_c(p0) scan: grids over p0 x zeta (means over seeds at the common end time)
     and zeta_c(p0) with an interval at several times.
@@ -253,35 +289,13 @@ def zetac_scan(path, times=None) -> dict:
             out[key] = np.nanmean(g, axis=2)
     out["any_t1"] = np.any(first <= t_end, axis=2)
     zc = np.full((len(times), len(p0)), np.nan)
-    lo = np.full_like(zc, np.nan)
-    hi = np.full_like(zc, np.nan)
+    lo, hi = np.full_like(zc, np.nan), np.full_like(zc, np.nan)
     status = np.full(zc.shape, "", dtype=object)
     n_used = np.zeros(zc.shape, np.int64)
     for a, t in enumerate(times):
         for i in range(len(p0)):
-            mids, lows, highs, states = [], [], [], []
-            for s in range(len(seeds)):
-                hit = np.flatnonzero(first[i, :, s] <= t)
-                if len(hit) == 0:
-                    states.append("below")
-                elif hit[0] == 0:
-                    states.append("above")
-                else:
-                    j = hit[0]
-                    mids.append(0.5 * (zeta[j - 1] + zeta[j]))
-                    lows.append(zeta[j])
-                    highs.append(zeta[j - 1])
-                    states.append("in")
-            n_used[a, i] = len(mids)
-            if mids:
-                zc[a, i] = np.mean(mids)
-                lo[a, i] = min(lows)
-                hi[a, i] = max(highs)
-            status[a, i] = ("in" if len(mids) == len(seeds) else
-                            "+".join(sorted(set(states))))
+            b = onset_bracket(zeta, first[i], t)
+            zc[a, i], lo[a, i], hi[a, i] = b["zeta_c"], b["lo"], b["hi"]
+            status[a, i], n_used[a, i] = b["status"], b["n"]
     out.update(zeta_c=zc, zeta_c_lo=lo, zeta_c_hi=hi, zeta_c_status=status, zeta_c_seeds=n_used)
     return out
-
-
-def by_label_runs(path) -> dict:
-    return by_label(read_runs(path))

@@ -346,8 +346,9 @@ def measure_claims(files: dict) -> list:
 def claims_markdown(rows) -> str:
     out = ["| claim (paper) | kind | measured at (size, runs, time) | measured here | agrees? "
            "| criterion |", "| --- | --- | --- | --- | --- | --- |"]
-    for claim, kind, at, measured, verdict, crit in rows:
-        out.append(f"| {claim} | {kind} | {at} | {measured} | {verdict} | {crit} |")
+    for row in rows:
+        cells = [str(c).replace("|", "\\|") for c in row]  # |zeta_c|, |<e^2ipsi>|
+        out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
 
 

@@ -140,9 +140,9 @@ def run(args) -> int:
         rows = estimate(run_sets, files if resume else {k: Path("/nonexistent") for k in files})
         for part, todo, stored, hours in rows:
             print(f"{part:10s} {todo:4d} runs to do ({stored} stored), "
-                  f"{hours:8.3f} core-hours (bench rate x recording overhead)")
+                  f"{hours:.4g} core-hours (bench rate x recording overhead)")
         print(f"{'total':10s} {sum(r[1] for r in rows):4d} runs, "
-              f"{sum(r[3] for r in rows):8.3f} core-hours")
+              f"{sum(r[3] for r in rows):.4g} core-hours")
         return 0
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
