@@ -1,11 +1,14 @@
-"""The long run of the paper (t = 4e5 at 32x32 by default), resumable, reporting invariants.
+"""One run of the paper's length (t = 4e5 at 32x32 by default), resumable, reporting invariants.
 
-    python scripts/long_run.py --t 400000 --out runs/long      # about 11 h on one core
+    python scripts/long_run.py --t 400000 --out runs/long      # about 1.2 h on one core (4e7 steps)
     python scripts/long_run.py --t 400000 --out runs/long      # again after a kill: resumes
+    python scripts/long_run.py --t 800000 --out runs/long      # a larger --t continues it
 
 Every chunk it checkpoints (runs/long/checkpoint.npz) and appends a row to runs/long/log.csv:
-time, total-area error (relative), smallest area, largest side count, energies, S, <q>, T1 count,
-largest |tension|. The drift of the area error and the energies is what to look at.
+time, total-area error (relative), smallest area, largest side count, energies, S, the global
+orders |<kappa e^2ipsi>| and |<e^2ipsi>|, <q>, T1 count and the fraction undone within 0.1,
+largest |tension|. The drift of the area error and the energies is what to look at. The paper's
+ensembles (Fig. 2: 3 sets x 10 runs) are ``vertex-env reproduce --paper --only dynamics``.
 """
 import argparse
 import csv

@@ -2,8 +2,12 @@
 
 ``run_resumable`` writes the checkpoint atomically after every chunk (see ``io``), so a run
 killed at any moment loses at most the chunk in progress, and resuming from the checkpoint is
-bit-identical to never having stopped. ``chunk_report`` is what the long-run script logs per
-chunk: time, energy, order, invariants and their drift.
+bit-identical to never having stopped; a larger ``duration`` continues a finished run. The
+checkpoint is the simulator's own (``.npz``, checksummed, loaded without pickle). ``chunk_report``
+is what the long-run script logs per chunk: time, energy, order, T1s, invariants and their drift.
+
+This is one run watched for drift; the paper's ensembles of such runs, with every observable of
+its Fig. 2, are ``vertex-env reproduce --paper --only dynamics`` (``vertex_env.reproduce``).
 """
 from __future__ import annotations
 
@@ -53,12 +57,15 @@ def run_resumable(scene: Scene, duration: float, checkpoint, every: float = 100.
 
 def chunk_report(sim: Simulation) -> dict:
     """Invariants and observables of the current state, for a long-run log."""
-    from .observables import mean_shape_index, nematic_order
+    from .observables import mean_shape_index, nematic_order, undone_fraction
+    from .reproduce.record import global_orders
 
     geom = sim.geometry()
     box_area = float(sim.box[0] * sim.box[1])
     sim.check()  # raises on any broken invariant
     energy = sim.energy()
+    events = sim.t1_events
+    order_kappa, order_director = global_orders(sim)
     return {
         "t": sim.t,
         "steps": sim.steps,
@@ -68,7 +75,10 @@ def chunk_report(sim: Simulation) -> dict:
         "e_vm": float(energy.passive),
         "e_total": float(energy.total),
         "S": float(nematic_order(sim)),
+        "order_kappa": order_kappa,
+        "order_director": order_director,
         "q": float(mean_shape_index(sim)),
-        "t1": int(len(sim.t1_events)),
+        "t1": int(len(events)),
+        "t1_undone_fraction": undone_fraction(events, 0.1),
         "max_abs_tension": float(np.abs(sim.tensions).max()),
     }

@@ -253,8 +253,10 @@ def test_cli_estimate_counts_what_is_left(tmp_path, capsys, client):
     assert set(rows) == set(spec.PARTS) | {"total"}
     assert "30 runs to do" in rows["dynamics"] and "20 runs to do" in rows["profiles"]
     hours = float(rows["dynamics"].split("runs to do (0 stored),")[1].split()[0])
-    assert hours == pytest.approx(30 * 4e6 / 9585 * spec.RECORDING_OVERHEAD / 3600, rel=3e-3)
-    # with the tiny dynamics stored to t = 2, extending to t = 5 costs three fifths
+    assert hours == pytest.approx(spec.part_set("paper", "dynamics").core_seconds() / 3600,
+                                  rel=1e-3)
+    assert 30 * 4e6 / 9585 / 3600 < hours < 1.06 * 30 * 4e6 / 9585 / 3600
+    # with the tiny dynamics stored to t = 2, extending to t = 5 costs what is left of it
     assert cli.main(["reproduce", "--tiny", "--only", "dynamics", "--t-end", "2",
                      "--out", str(out), "--scheduler", client.scheduler.address,
                      "--no-progress", "--no-figures"]) == 0
@@ -263,8 +265,11 @@ def test_cli_estimate_counts_what_is_left(tmp_path, capsys, client):
                      "--out", str(out)]) == 0
     line = capsys.readouterr().out.splitlines()[0]
     assert "6 runs to do (0 stored)" in line
-    full = spec.part_set("tiny", "dynamics").core_seconds() / 3600
-    assert float(line.split(",")[1].split()[0]) == pytest.approx(0.6 * full, rel=1e-3)
+    left = spec.part_set("tiny", "dynamics").core_seconds({r.name: 200 for r in
+                                                          spec.part_set("tiny", "dynamics").runs})
+    full = spec.part_set("tiny", "dynamics").core_seconds()
+    assert float(line.split(",")[1].split()[0]) == pytest.approx(left / 3600, rel=1e-3)
+    assert left < 0.7 * full
 
 
 def _write_pem(tmp_path, name, text):

@@ -64,11 +64,14 @@ def test_paper_preset_has_the_papers_sizes_runs_and_times():
 
 def test_cost_estimate_uses_the_bench_rates():
     run = spec.part_set("paper", "dynamics").runs[0]
-    # 9,585 steps/s at 32x32 (bench, full physics), 4e6 steps, times the recording overhead
-    assert run.core_seconds() == pytest.approx(4e6 / 9585 * spec.RECORDING_OVERHEAD, rel=2e-3)
+    # 9,585 steps/s at 32x32 (bench, full physics), 4e6 steps, then what recording adds
+    stepping = 4e6 / 9585
+    assert stepping < run.core_seconds() < 1.06 * stepping
     big = spec.part_set("paper", "profiles").runs[0]
-    assert big.core_seconds() == pytest.approx(1e5 / 2417 * spec.RECORDING_OVERHEAD, rel=2e-3)
-    assert run.core_seconds(from_step=2_000_000) == pytest.approx(0.5 * run.core_seconds())
+    assert 1e5 / 2417 < big.core_seconds() < 1.1 * 1e5 / 2417
+    # the second half of a run costs half the stepping, and no building
+    rest = run.core_seconds(from_step=2_000_000)
+    assert rest == pytest.approx(0.5 * stepping, rel=0.05) and rest < 0.5 * run.core_seconds()
 
 
 def test_set_c_is_flagged_as_a_guess():

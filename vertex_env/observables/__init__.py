@@ -1,5 +1,5 @@
 """Observables of a ``Simulation``: nematic order, shape, T1 counts, MSD, defects and the
-radial profiles around +1 defects (definitions in MODEL.md, "Observables").
+radial profiles around +1 defects (definitions in docs/model.md, "Observables").
 
 Every function takes a ``Simulation`` and runs compiled kernels on its raw arrays; topology
 tables are cached per connectivity, so each can be called every control step of an episode.

@@ -41,9 +41,14 @@ PARTS = ("profiles", "snapshots", "setc", "zetac", "dynamics")
 #: ``vertex-env bench --clock cpu`` (docs/bench/sizes.csv, row "full"): 9,585 steps/s at 32x32,
 #: 2,417 at 64x64. Other sizes are interpolated in log(cells).
 BENCH_NS_PER_CELL_STEP = {64: 147.5, 256: 111.1, 1024: 101.9, 4096: 101.0, 16384: 110.2}
-#: Recording on top of the stepping (MSD look every t = 1, records, defects, snapshots,
-#: profiles), measured with ``scripts/reproduce_overhead.py`` (README, "Reproducing the paper").
-RECORDING_OVERHEAD = 1.05
+#: What recording costs on top of the stepping, CPU seconds (one core, measured at 32x32 and
+#: 64x64 on the paper scene, README "Reproducing the paper"): one MSD look (a step call and the
+#: centres, every t = 1), one record (defects, orders, T1 log: 29 ms at 32x32, 33 ms at 64x64),
+#: one snapshot or profile, and building the initial tissue (0.9 s at 32x32, 1.4 s at 64x64).
+LOOK_S = 0.45e-3
+RECORD_S, RECORD_S_PER_CELL = 0.027, 1.5e-6
+SNAPSHOT_S_PER_CELL = 25e-6
+BUILD_S, BUILD_S_PER_CELL = 0.7, 0.17e-3
 
 
 def steps_of(t: float, dt: float) -> int:
@@ -165,9 +170,17 @@ class RunSpec:
         return self.cells * self.n_steps
 
     def core_seconds(self, from_step: int = 0) -> float:
-        """Estimated CPU seconds from ``from_step`` to the end (bench rate x overhead)."""
-        n = max(0, self.n_steps - int(from_step))
-        return self.cells * n * ns_per_cell_step(self.cells) * 1e-9 * RECORDING_OVERHEAD
+        """Estimated CPU seconds from ``from_step`` to the end: the bench rate of the stepping
+        plus the measured cost of every look, record, snapshot and profile (``LOOK_S`` ...)."""
+        start = int(from_step)
+        n = max(0, self.n_steps - start)
+        stepping = self.cells * n * ns_per_cell_step(self.cells) * 1e-9
+        looks = n // self.track_steps
+        records = int(np.count_nonzero(self.record_steps > start)) + (0 if start else 1)
+        pictures = sum(1 for s in self.snapshots_due + self.profiles_due if s > start)
+        return (stepping + LOOK_S * looks + records * (RECORD_S + RECORD_S_PER_CELL * self.cells)
+                + pictures * SNAPSHOT_S_PER_CELL * self.cells
+                + (0.0 if start else BUILD_S + BUILD_S_PER_CELL * self.cells))
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
