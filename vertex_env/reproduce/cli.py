@@ -182,6 +182,14 @@ def run(args) -> int:
                 for name, msg in summary["errors"].items():
                     print(f"    error in {name}: {msg}", file=sys.stderr)
                     code = 1
+                if not args.no_figures and files[rs.name].exists():  # this part's figures now
+                    from .figures import make_all
+
+                    present = {k: str(v) for k, v in files.items() if v.exists()}
+                    drawn = make_all(present, out / "figures", parts=(rs.name,),
+                                     labels=[s[0] for s in sets] if args.sets else None)
+                    print(f"  {rs.name}: figures {', '.join(sorted(drawn))} -> "
+                          f"{out / 'figures'}", file=sys.stderr, flush=True)
     report["runs_wall_s"] = round(time.perf_counter() - t_start, 1)
     if not args.no_figures:
         from .claims import write_claims

@@ -453,20 +453,29 @@ FIGURES = {
 }
 
 
-def make_all(files: dict, out_dir, labels=None) -> dict:
+def make_all(files: dict, out_dir, labels=None, parts=None) -> dict:
     """Every figure the stored files allow (``files``: {part: path}, any may be missing; Fig. 1c
-    falls back on the snapshots file); writes ``captions.md`` beside them."""
+    falls back on the snapshots file), or only those read from ``parts``; ``captions.md``
+    beside them lists every figure present with its provenance and cost."""
     out_dir = Path(out_dir)
-    made, lines = {}, ["# Figures", ""]
+    made = {}
+    sources = {}
     for name, (part, fn, what) in FIGURES.items():
         src = files.get(part)
         if src is None and name == "fig1c":
-            src = files.get("snapshots")
+            src, part = files.get("snapshots"), "snapshots"
         if src is None:
+            continue
+        sources[name] = src
+        if parts is not None and part not in parts:
             continue
         kwargs = {"labels": labels} if name == "fig2" and labels else {}
         made[name] = fn(src, out_dir / f"{name}.png", **kwargs)
-        lines.append(f"- `{name}.png`: {what}, from `{Path(src).name}`: {caption_line(src)}")
-    if made:
+    lines = ["# Figures", ""]
+    for name, src in sources.items():
+        if (out_dir / f"{name}.png").exists():
+            lines.append(f"- `{name}.png`: {FIGURES[name][2]}, from `{Path(src).name}`: "
+                         f"{caption_line(src)}")
+    if len(lines) > 2:
         (out_dir / "captions.md").write_text("\n".join(lines) + "\n")
     return made

@@ -41,14 +41,15 @@ PARTS = ("profiles", "snapshots", "setc", "zetac", "dynamics")
 #: ``vertex-env bench --clock cpu`` (docs/bench/sizes.csv, row "full"): 9,585 steps/s at 32x32,
 #: 2,417 at 64x64. Other sizes are interpolated in log(cells).
 BENCH_NS_PER_CELL_STEP = {64: 147.5, 256: 111.1, 1024: 101.9, 4096: 101.0, 16384: 110.2}
-#: What recording costs on top of the stepping, CPU seconds (one core, measured at 32x32 and
-#: 64x64 on the paper scene, README "Reproducing the paper"): one MSD look (a step call and the
-#: centres, every t = 1), one record (defects, orders, T1 log: 29 ms at 32x32, 33 ms at 64x64),
-#: one snapshot or profile, and building the initial tissue (0.9 s at 32x32, 1.4 s at 64x64).
+#: What recording costs on top of the stepping, CPU seconds (one core, measured on the paper
+#: scene at 16x16, 32x32 and 64x64, README "Reproducing the paper"): one MSD look (a step call
+#: and the centres, every t = 1: 0.4-0.5 ms), one record (defects, orders, T1 log: 3.0, 10.9 and
+#: 33.9 ms), one snapshot or profile (at most 105 ms at 64x64), building the initial tissue
+#: (0.09, 0.33 and 1.35 s).
 LOOK_S = 0.45e-3
-RECORD_S, RECORD_S_PER_CELL = 0.027, 1.5e-6
+RECORD_S_PER_CELL = 10e-6
 SNAPSHOT_S_PER_CELL = 25e-6
-BUILD_S, BUILD_S_PER_CELL = 0.7, 0.17e-3
+BUILD_S_PER_CELL = 0.33e-3
 
 
 def steps_of(t: float, dt: float) -> int:
@@ -178,9 +179,9 @@ class RunSpec:
         looks = n // self.track_steps
         records = int(np.count_nonzero(self.record_steps > start)) + (0 if start else 1)
         pictures = sum(1 for s in self.snapshots_due + self.profiles_due if s > start)
-        return (stepping + LOOK_S * looks + records * (RECORD_S + RECORD_S_PER_CELL * self.cells)
+        return (stepping + LOOK_S * looks + records * RECORD_S_PER_CELL * self.cells
                 + pictures * SNAPSHOT_S_PER_CELL * self.cells
-                + (0.0 if start else BUILD_S + BUILD_S_PER_CELL * self.cells))
+                + (0.0 if start else BUILD_S_PER_CELL * self.cells))
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
