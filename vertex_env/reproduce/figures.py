@@ -65,14 +65,16 @@ def provenance(path) -> dict:
     part = meta.get("part") or meta.get("kind")
     preset = meta.get("preset") or "quick"
     folder = Path(path).parent
+    out = "" if folder == Path(f"runs/reproduce-{preset}") else f" --out {folder}"
     return dict(part=part, preset=preset, size=meta.get("size"), n_runs=meta["n_runs"],
                 t_end=meta.get("t_end"), core_hours=meta["cpu_s"] / 3600.0,
-                command=f"vertex-env reproduce --{preset} --only {part} --out {folder}")
+                command=f"vertex-env reproduce --{preset} --only {part}{out}")
 
 
 def caption_line(path) -> str:
     p = provenance(path)
-    return (f"{p['size']}x{p['size']}, {p['n_runs']} runs to t = {p['t_end']:g}; measured cost "
+    runs = f"{p['n_runs']} run{'s' if p['n_runs'] != 1 else ''}"
+    return (f"{p['size']}x{p['size']}, {runs} to t = {p['t_end']:g}; measured cost "
             f"{p['core_hours']:.3g} core-hours; rerun: {p['command']}")
 
 
@@ -361,7 +363,7 @@ def phase(path, out):
     zeta_c(p0) at every reporting time."""
     g = A.zetac_scan(path)
     p0, zeta = g["p0"], g["zeta"]
-    fig = _figure(19.0, 4.4)
+    fig = _figure(21.0, 4.4)
     panels = (("non_hex", "fraction of non-hexagonal cells", "viridis", (0, None)),
               ("S", "nematic order S", "magma", (-1, 1)),
               ("mean_kappa", "mean elongation \u03ba", "magma", (0, None)),
@@ -402,7 +404,7 @@ def phase(path, out):
                  "(means); \u03b6_c = mean over runs of the midpoint between the last \u03b6 "
                  "without and the first with a T1; bars: lowest to highest bracket end",
                  fontsize=9)
-    fig.subplots_adjust(left=0.035, right=0.99, bottom=0.16, top=0.86, wspace=0.55)
+    fig.subplots_adjust(left=0.045, right=0.99, bottom=0.16, top=0.86, wspace=0.75)
     _footer(fig, path)
     return _save(fig, out)
 
