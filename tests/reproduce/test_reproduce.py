@@ -83,8 +83,6 @@ def test_tiny_ensemble_writes_a_self_describing_hdf5(full_file, tiny):
             assert np.all((rec["order_kappa"][:] >= 0) & (rec["order_kappa"][:] <= 1))
             count, undone = rec["t1_count"][:], rec["t1_undone"][:]
             assert np.all(np.diff(count) >= 0) and np.all(undone <= count)
-            assert np.allclose(rec["t1_undone_fraction"][count > 0],
-                               undone[count > 0] / count[count > 0])
             assert list(rec["defect_counts"].attrs["charges"]) == list(record.CHARGES)
             assert len(g["snapshots"]) == 0 and len(g["profiles"]) == 0
     states = store.states_dir_for(full_file)

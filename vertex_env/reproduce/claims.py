@@ -331,6 +331,7 @@ def alignment_claim(path) -> list:
 def measure_claims(files: dict) -> list:
     """[(claim, kind, measured at, measured text, verdict, criterion)] for every claim the
     files ({part: path}) can test."""
+    files = {k: v for k, v in files.items() if file_meta(v)["n_runs"] > 0}
     rows = []
     if files.get("snapshots") or files.get("dynamics"):
         rows += alignment_claim(files.get("snapshots") or files["dynamics"])

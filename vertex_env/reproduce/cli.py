@@ -137,7 +137,11 @@ def run(args) -> int:
     resume = PRESETS[preset]["resume_default"] if args.resume is None else args.resume
     files = files_for(out)
     if args.estimate:
-        rows = estimate(run_sets, files if resume else {k: Path("/nonexistent") for k in files})
+        try:
+            rows = estimate(run_sets, files if resume else {k: Path("/nonexistent") for k in files})
+        except ValueError as exc:  # a file of another format
+            print(f"vertex-env reproduce: {exc}", file=sys.stderr)
+            return 2
         for part, todo, stored, hours in rows:
             print(f"{part:10s} {todo:4d} runs to do ({stored} stored), "
                   f"{hours:.4g} core-hours (bench rate x recording overhead)")
@@ -150,6 +154,7 @@ def run(args) -> int:
     code = 0
     if not args.figures_only and run_sets:
         from .ensemble import ensemble_client, run_ensemble, warm_up
+        from .store import StoreError
 
         n_runs = sum(len(rs.runs) for rs in run_sets)
         print(f"vertex-env reproduce --{preset}: {', '.join(rs.name for rs in run_sets)}; "
@@ -167,9 +172,14 @@ def run(args) -> int:
             for rs in run_sets:
                 t0 = time.perf_counter()
                 print(f"  {rs.name}: {rs.description}", file=sys.stderr, flush=True)
-                summary = run_ensemble(rs, files[rs.name], client, resume=resume,
-                                       progress=not args.no_progress,
-                                       checkpoint_every=args.checkpoint_every)
+                try:
+                    summary = run_ensemble(rs, files[rs.name], client, resume=resume,
+                                           progress=not args.no_progress,
+                                           checkpoint_every=args.checkpoint_every)
+                except StoreError as exc:  # a file of another format: leave it, say so
+                    print(f"  {rs.name}: {exc}", file=sys.stderr, flush=True)
+                    code = 1
+                    continue
                 summary["wall_s"] = round(time.perf_counter() - t0, 1)
                 report["parts"][rs.name] = summary
                 print(f"  {rs.name}: ran {len(summary['ran'])} ({len(summary['extended'])} "
@@ -186,10 +196,16 @@ def run(args) -> int:
                     from .figures import make_all
 
                     present = {k: str(v) for k, v in files.items() if v.exists()}
-                    drawn = make_all(present, out / "figures", parts=(rs.name,),
-                                     labels=[s[0] for s in sets] if args.sets else None)
-                    print(f"  {rs.name}: figures {', '.join(sorted(drawn))} -> "
-                          f"{out / 'figures'}", file=sys.stderr, flush=True)
+                    try:
+                        drawn = make_all(present, out / "figures", parts=(rs.name,),
+                                         labels=[s[0] for s in sets] if args.sets else None)
+                    except Exception as exc:  # a figure must not stop the parts still to run
+                        print(f"  {rs.name}: figures failed ({type(exc).__name__}: {exc}); "
+                              "redraw with --figures-only", file=sys.stderr, flush=True)
+                        code = 1
+                    else:
+                        print(f"  {rs.name}: figures {', '.join(sorted(drawn))} -> "
+                              f"{out / 'figures'}", file=sys.stderr, flush=True)
     report["runs_wall_s"] = round(time.perf_counter() - t_start, 1)
     if not args.no_figures:
         from .claims import write_claims

@@ -66,15 +66,17 @@ def provenance(path) -> dict:
     preset = meta.get("preset") or "quick"
     folder = Path(path).parent
     out = "" if folder == Path(f"runs/reproduce-{preset}") else f" --out {folder}"
+    lo, hi = meta["t_end_stored"]
     return dict(part=part, preset=preset, size=meta.get("size"), n_runs=meta["n_runs"],
-                t_end=meta.get("t_end"), core_hours=meta["cpu_s"] / 3600.0,
+                t_end=f"{lo:g}" if lo == hi else f"{lo:g}..{hi:g}",
+                core_hours=meta["cpu_s"] / 3600.0,
                 command=f"vertex-env reproduce --{preset} --only {part}{out}")
 
 
 def caption_line(path) -> str:
     p = provenance(path)
     runs = f"{p['n_runs']} run{'s' if p['n_runs'] != 1 else ''}"
-    return (f"{p['size']}x{p['size']}, {runs} to t = {p['t_end']:g}; measured cost "
+    return (f"{p['size']}x{p['size']}, {runs} to t = {p['t_end']}; measured cost "
             f"{p['core_hours']:.3g} core-hours; rerun: {p['command']}")
 
 
@@ -466,7 +468,7 @@ def make_all(files: dict, out_dir, labels=None, parts=None) -> dict:
         src = files.get(part)
         if src is None and name == "fig1c":
             src, part = files.get("snapshots"), "snapshots"
-        if src is None:
+        if src is None or file_meta(src)["n_runs"] == 0:
             continue
         sources[name] = src
         if parts is not None and part not in parts:

@@ -389,6 +389,8 @@ def file_meta(path) -> dict:
         runs = [g for g in f.get("runs", {}).values() if bool(g.attrs.get("complete", False))]
         meta["cpu_s"] = float(sum(float(g.attrs.get("cpu_s", 0.0)) for g in runs))
         meta["n_runs"] = len(runs)
+        ends = [float(g.attrs["t_end"]) for g in runs]
+        meta["t_end_stored"] = (min(ends), max(ends)) if ends else (np.nan, np.nan)
     return meta
 
 
