@@ -24,13 +24,17 @@ def test_msd_slope_over_the_last_decade():
     assert (res["t_lo"], res["t_hi"]) == (1e3, 1e4)
     assert res["slopes"] == pytest.approx([0.1, 0.25], abs=1e-9)
     # mean 0.175, 95 % interval with one degree of freedom: 12.706 * 0.075
-    assert res["mean"] == pytest.approx(0.175) and res["half"] == pytest.approx(12.706 * 0.075)
+    assert res["mean"] == pytest.approx(0.175)
+    assert res["half"] == pytest.approx(12.706 * 0.075, rel=1e-4)
     assert np.isnan(analysis.msd_slope(_fake_run([1, 2], [1, 2]), 1, 2))
 
 
 def test_t95_matches_students_t():
-    assert analysis.t95(2) == 12.706 and analysis.t95(10) == 2.262
-    assert analysis.t95(61) == pytest.approx(2.000, abs=2e-3) and np.isnan(analysis.t95(1))
+    assert analysis.t95(2) == pytest.approx(12.706, abs=1e-3)
+    assert analysis.t95(10) == pytest.approx(2.262, abs=1e-3)
+    assert analysis.t95(61) == pytest.approx(2.000, abs=1e-3) and np.isnan(analysis.t95(1))
+    mean, half, n = analysis.mean_interval([1.0, 2.0, 3.0, float("nan")])
+    assert (mean, n) == (2.0, 3) and half == pytest.approx(4.303 / np.sqrt(3), rel=1e-3)
 
 
 def test_onset_bracket():
@@ -114,7 +118,7 @@ def test_jackknife_errors_against_brute_force_leave_one_out(active_states):
         loo_q.append(res.q)
         loo_c.append(res.C_phi_gamma)
     for loo, key in ((np.array(loo_q), "q_err"), (np.array(loo_c), "C_phi_gamma_err")):
-        with np.errstate(invalid="ignore"), analysis._quiet():
+        with np.errstate(invalid="ignore"), analysis.quiet():
             cnt = np.sum(np.isfinite(loo), axis=0)
             brute = np.sqrt((cnt - 1) / cnt * np.nansum((loo - np.nanmean(loo, axis=0)) ** 2,
                                                         axis=0))

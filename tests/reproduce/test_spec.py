@@ -30,7 +30,7 @@ def test_an_end_time_off_the_tracking_grid_is_refused():
     with pytest.raises(ValueError, match="tracking"):
         spec.make_run("A", 0, nx=8, ny=8, p0=3.2, zeta=-0.18, t_end=2.5)
     with pytest.raises(ValueError, match="whole number of steps"):
-        spec.steps_of(0.015, 0.01)
+        spec.make_run("A", 0, nx=8, ny=8, p0=3.2, zeta=-0.18, t_end=5.0, snapshot_times=(0.015,))
 
 
 def test_paper_preset_has_the_papers_sizes_runs_and_times():

@@ -36,11 +36,6 @@ KNOWN_PRIVATE_USES = {
     ("agents.baselines", "env._bins"),
     ("agents.baselines", "u._scene"),
     ("agents.baselines", "task._scene"),
-    # reproduce/ (issue 15): the topology cache no longer needs clearing
-    # (observables.clear_cache() is public); the tracker and the quiet context are private
-    ("vertex_env.reproduce.record", "getattr(topology, '_CACHE', None)"),
-    ("vertex_env.reproduce.ensemble", "from vertex_env.reproduce.record import _CentreTracker"),
-    ("vertex_env.reproduce.claims", "A._quiet"),
 }
 
 

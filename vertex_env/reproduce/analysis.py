@@ -2,37 +2,28 @@
 profiles with error bars over defects, the zeta_c(p0) scan.
 
 Everything here reads ``store.RunData`` (the HDF5 contents) and nothing else. Intervals over
-runs are 95 % Student-t intervals of the mean (``t95``); profile error bars are jackknife
-standard errors over the pooled +1 defects.
+runs are 95 % Student-t intervals of the mean (``vertex_env.stats``); profile error bars are
+jackknife standard errors over the pooled +1 defects.
 """
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np
 
 from ..observables.profiles import DefectProfiles, correlation_from_moments
+from ..stats import mean_ci, student_t_quantile
 from .store import read_runs
-
-_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
-         2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
-         2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
-
 
 def t95(n: int) -> float:
     """The 97.5 % quantile of Student's t with n - 1 degrees of freedom (NaN for n < 2): the
     half-width of a 95 % interval of a mean of n values is t95(n) * standard error."""
-    df = int(n) - 1
-    if df < 1:
-        return float("nan")
-    if df <= len(_T975):
-        return _T975[df - 1]
-    z = 1.959964  # Cornish-Fisher expansion: within 1e-4 of the exact quantile for df > 30
-    return z + (z ** 3 + z) / (4 * df) + (5 * z ** 5 + 16 * z ** 3 + 3 * z) / (96 * df ** 2)
+    return student_t_quantile(0.975, int(n) - 1) if n >= 2 else float("nan")
 
 
-class _quiet:
+class quiet:
+    """A context that silences numpy's RuntimeWarnings (means of empty or all-NaN slices)."""
+
     def __enter__(self):
         self._w = warnings.catch_warnings()
         self._w.__enter__()
@@ -43,14 +34,9 @@ class _quiet:
 
 
 def mean_interval(values) -> tuple:
-    """(mean, half-width of its 95 % interval, n) of the finite ``values``."""
-    v = np.asarray(values, float)
-    v = v[np.isfinite(v)]
-    if len(v) == 0:
-        return float("nan"), float("nan"), 0
-    if len(v) == 1:
-        return float(v[0]), float("nan"), 1
-    return float(v.mean()), float(t95(len(v)) * v.std(ddof=1) / math.sqrt(len(v))), len(v)
+    """(mean, half-width of its 95 % interval, n) of the finite ``values`` (``stats.mean_ci``)."""
+    ci = mean_ci(values)
+    return ci.estimate, ci.half_width, ci.n
 
 
 def series_matrix(runs, key):
@@ -71,7 +57,7 @@ def mean_series(runs, key):
     """(t, mean, half-width of the 95 % interval over runs, number of runs) of a record; a run
     that stopped early counts only where it has data."""
     _, t, data = series_matrix(runs, key)
-    with _quiet():
+    with quiet():
         count = np.sum(np.isfinite(data), axis=0)
         mean = np.nanmean(data, axis=0)
         sd = np.nanstd(data, axis=0, ddof=1) if len(runs) > 1 else np.full(len(t), np.nan)
@@ -137,7 +123,7 @@ def _profile_values(cells, sides, junctions, n_def, annulus):
 
 def _jackknife(loo):
     """Jackknife standard error over the first axis of leave-one-out values (NaN-aware)."""
-    with _quiet():
+    with quiet():
         n = np.sum(np.isfinite(loo), axis=0)
         mean = np.nanmean(loo, axis=0)
         var = np.nansum((loo - mean) ** 2, axis=0) * (n - 1) / np.maximum(n, 1)
@@ -284,7 +270,7 @@ def zetac_scan(path, times=None) -> dict:
             else:
                 grids[key][i, j, s] = float(r.records[key][k_end])
     out = dict(p0=p0, zeta=zeta, seeds=seeds, t=t_end, times=np.array(times), first_t1=first)
-    with _quiet():
+    with quiet():
         for key, g in grids.items():
             out[key] = np.nanmean(g, axis=2)
     out["any_t1"] = np.any(first <= t_end, axis=2)

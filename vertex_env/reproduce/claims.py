@@ -65,7 +65,7 @@ def tension_alignment(snap) -> dict:
     psi = np.asarray(snap["director_angle"], float)
     ang = np.arctan2(edge[:, 1], edge[:, 0])
     c = np.cos(2 * (ang[:, None] - psi[cells]))  # NaN for director-less cells
-    with A._quiet():
+    with A.quiet():
         c = np.nanmean(c, axis=1)
     ok = np.isfinite(c)
     c, gamma = c[ok], gamma[ok]

@@ -121,24 +121,6 @@ PROFILE_FIELDS = {
 
 
 # --------------------------------------------------------------------------- measurements
-def fresh_observable_tables() -> None:
-    """Drop the observables' cached topology tables, so what they return depends on the state
-    alone.
-
-    Work-around, still needed: the defect finder re-sorts the cached distance-3 rings in place,
-    so the order in which it sums the vortex/aster ``alignment`` (and thus its last bits)
-    depends on which states the process measured before. Records must not depend on that (a
-    run resumed in a fresh process must give the same bytes), so every measurement starts from
-    fresh tables; the rebuild costs about a millisecond at 32x32. To be removed once the finder
-    sorts a copy (a pure finder).
-    """
-    from ..observables import topology
-
-    cache = getattr(topology, "_CACHE", None)
-    if cache is not None:
-        cache.clear()
-
-
 def global_orders(sim) -> tuple:
     """(|<kappa e^{2i psi}>| over all cells, |<e^{2i psi}>| over the cells with a director)."""
     g = sim.geometry()
@@ -154,7 +136,6 @@ def measure(sim, step: int, msd: float, undo_window: float) -> dict:
     """One row of every time series in ``RECORDS`` (but the ``DERIVED`` ones)."""
     from .. import observables as ob
 
-    fresh_observable_tables()
     e = sim.energy()
     table = ob.defect_table(sim)
     charge = table["charge"]
@@ -184,7 +165,6 @@ def snapshot(sim) -> dict:
     """The arrays of ``SNAPSHOT_FIELDS`` for the current state, with ``time`` and ``box``."""
     from .. import observables as ob
 
-    fresh_observable_tables()
     geom = sim.geometry()
     box = sim.box
     cells = sim.cells()
@@ -212,7 +192,6 @@ def profile(sim, dr: float) -> dict:
     ``observables.DefectProfiles``: over all defects, and for every defect alone."""
     from .. import observables as ob
 
-    fresh_observable_tables()
     found = ob.defects(sim)
     r_max = 0.5 * float(np.min(sim.box))
     acc = ob.DefectProfiles(dr=dr, r_max=r_max)

@@ -52,14 +52,6 @@ SNAPSHOT_S_PER_CELL = 25e-6
 BUILD_S_PER_CELL = 0.33e-3
 
 
-def steps_of(t: float, dt: float) -> int:
-    """The whole number of steps of ``dt`` in ``t`` (raises if ``t`` is not one)."""
-    n = int(round(float(t) / dt))
-    if abs(n * dt - float(t)) > 1e-9 * max(1.0, abs(float(t))):
-        raise ValueError(f"time {t} is not a whole number of steps of dt = {dt}")
-    return n
-
-
 def log_grid(n_end: int, per_decade: int = 12, first: int = 10) -> np.ndarray:
     """Steps round(first * 10^(k / per_decade)), k = 0, 1, ..., up to ``n_end``; unique.
 
@@ -123,6 +115,7 @@ class RunSpec:
             raise ValueError("track_steps must be >= 1")
         if not self.t_end >= 0:
             raise ValueError(f"{self.name}: t_end must be >= 0, got {self.t_end}")
+        object.__setattr__(self, "_scene", Scene.from_dict(self.scene))  # validates it
         if self.n_steps % self.track_steps:
             raise ValueError(
                 f"{self.name}: t_end = {self.t_end:g} is not a whole number of tracking "
@@ -130,11 +123,10 @@ class RunSpec:
                 "the MSD at other steps than a run straight through")
         if not self.profile_dr > 0 or not self.undo_window > 0:
             raise ValueError("profile_dr and undo_window must be > 0")
-        Scene.from_dict(self.scene)  # validates every model parameter
 
     @property
     def scene_obj(self) -> Scene:
-        return Scene.from_dict(self.scene)
+        return self._scene
 
     @property
     def dt(self) -> float:
@@ -142,7 +134,7 @@ class RunSpec:
 
     @property
     def n_steps(self) -> int:
-        return steps_of(self.t_end, self.dt)
+        return self.scene_obj.steps_in(self.t_end)
 
     @property
     def cells(self) -> int:
@@ -246,12 +238,12 @@ def make_run(label, seed, *, nx, ny, p0, zeta, t_end, dt=0.01, per_decade=12,
              snapshot_times=(), profile_times=(), name=None, **scene_fields) -> RunSpec:
     """A ``RunSpec`` from physical parameters; records log-spaced from t = 0.1."""
     scene = Scene(nx=nx, ny=ny, p0=p0, zeta=zeta, seed=seed, dt=dt, **scene_fields)
-    track = max(1, steps_of(1.0, dt)) if dt <= 1.0 else 1
+    track = max(1, scene.steps_in(1.0)) if dt <= 1.0 else 1
     return RunSpec(name=name or f"{label}_s{seed}", label=str(label), scene=scene.to_dict(),
                    t_end=float(t_end), record_per_decade=int(per_decade),
-                   record_first=max(1, steps_of(0.1, dt)) if dt <= 0.1 else 1,
-                   snapshot_steps=tuple(steps_of(t, dt) for t in snapshot_times),
-                   profile_steps=tuple(steps_of(t, dt) for t in profile_times),
+                   record_first=max(1, scene.steps_in(0.1)) if dt <= 0.1 else 1,
+                   snapshot_steps=tuple(scene.steps_in(t) for t in snapshot_times),
+                   profile_steps=tuple(scene.steps_in(t) for t in profile_times),
                    track_steps=track)
 
 
