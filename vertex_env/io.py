@@ -37,7 +37,9 @@ class CheckpointError(ValueError):
     """A checkpoint file is truncated, corrupted, of another version, or not a checkpoint."""
 
 
-def _digest(arrays: dict) -> str:
+def array_digest(arrays: dict) -> str:
+    """SHA-256 over the names, dtypes, shapes and bytes of ``arrays`` (in name order): the
+    checksum of every file this package writes without pickle."""
     h = hashlib.sha256()
     for name in sorted(arrays):
         a = np.ascontiguousarray(arrays[name])
@@ -58,7 +60,7 @@ def write_checkpoint(path, scene: Scene, tissue: Tissue, events) -> Path:
     arrays["events"] = events
     meta = {"format": FORMAT, "version": VERSION, "scene": scene.to_dict()}
     arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
-    arrays["checksum"] = np.frombuffer(_digest(arrays).encode(), dtype=np.uint8)
+    arrays["checksum"] = np.frombuffer(array_digest(arrays).encode(), dtype=np.uint8)
     tmp = path.with_name(path.name + ".tmp")
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(tmp, "wb") as f:
@@ -94,7 +96,7 @@ def read_checkpoint(path) -> Checkpoint:
         raise CheckpointError(f"{path}: checkpoint version {meta.get('version')} but this "
                               f"vertex_env reads versions {READABLE_VERSIONS}")
     stored = arrays.pop("checksum").tobytes().decode(errors="replace")
-    if _digest(arrays) != stored:
+    if array_digest(arrays) != stored:
         raise CheckpointError(f"{path}: checksum mismatch: the file is corrupted")
     missing = [f"tissue/{n}" for n in TISSUE_FIELDS if f"tissue/{n}" not in arrays]
     missing += [] if "events" in arrays else ["events"]

@@ -129,7 +129,9 @@ def test_largest_stable_step_brackets_the_limit():
     assert {t["phase"] for t in trials} <= {"grid", "bisect", "beyond"}
     assert all(set(t) == set(acc.TRIAL_COLUMNS) for t in trials)
     unstable = [t for t in trials if not t["stable"]]
-    assert unstable and all(t["t_reached"] < 2.0 for t in unstable)
+    # unstable: stopped before the end, or reached it with cells crossing (found at the end)
+    assert unstable and all(t["t_reached"] < 2.0 or "crosses itself" in t["outcome"]
+                            for t in unstable)
 
 
 def test_fit_order():

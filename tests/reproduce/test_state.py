@@ -8,6 +8,7 @@ import zipfile
 import numpy as np
 import pytest
 
+from vertex_env.io import array_digest
 from vertex_env.io import CheckpointError
 from vertex_env.reproduce import record, spec, state
 
@@ -100,7 +101,7 @@ def test_another_version_or_format_is_refused(whole):
                 meta["format"] = fmt
             arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), np.uint8)
             del arrays["checksum"]
-            arrays["checksum"] = np.frombuffer(state._digest(arrays).encode(), np.uint8)
+            arrays["checksum"] = np.frombuffer(array_digest(arrays).encode(), np.uint8)
         return change
 
     with pytest.raises(CheckpointError, match="version 2"):

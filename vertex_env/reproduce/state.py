@@ -17,7 +17,6 @@ identity) is valid but not used; the caller decides.
 """
 from __future__ import annotations
 
-import hashlib
 import io as _bytes_io
 import json
 import os
@@ -26,21 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import CheckpointError
+from ..io import CheckpointError, array_digest
 
 FORMAT = "vertex_env-reproduce-state"
 VERSION = 1
-
-
-def _digest(arrays: dict) -> str:
-    h = hashlib.sha256()
-    for name in sorted(arrays):
-        a = np.ascontiguousarray(arrays[name])
-        h.update(name.encode())
-        h.update(str(a.dtype).encode())
-        h.update(str(a.shape).encode())
-        h.update(a.tobytes())
-    return h.hexdigest()
 
 
 def _json_bytes(obj) -> np.ndarray:
@@ -93,7 +81,7 @@ def encode(*, spec, sim, msd, rows=(), snaps=None, profs=None, start_step=0, wal
                 n_rows=len(rows), wall_s=float(wall_s), cpu_s=float(cpu_s),
                 vertex_env_version=__version__)
     arrays["meta"] = _json_bytes(meta)
-    arrays["checksum"] = np.frombuffer(_digest(arrays).encode(), dtype=np.uint8)
+    arrays["checksum"] = np.frombuffer(array_digest(arrays).encode(), dtype=np.uint8)
     buf = _bytes_io.BytesIO()
     np.savez_compressed(buf, **arrays)
     return buf.getvalue()
@@ -144,7 +132,7 @@ def read_arrays(source, where: str = "run state") -> tuple:
         raise CheckpointError(f"{where}: run state version {meta.get('version')} but this "
                               f"vertex_env reads version {VERSION}; delete it to start afresh")
     stored = arrays.pop("checksum").tobytes().decode(errors="replace")
-    if _digest(arrays) != stored:
+    if array_digest(arrays) != stored:
         raise CheckpointError(f"{where}: checksum mismatch: the file was altered or is "
                               "corrupted; delete it to start the run afresh")
     return meta, arrays
