@@ -261,9 +261,11 @@ class Simulation:
             remedy = "report this tiling: the T1 rule met a configuration it cannot resolve"
         elif status == P.CROSSING:
             remedy = ("the tissue has left the regime the paper's rules describe: "
-                      "Scene(crossings='collapse') also collapses folds at longer junctions "
-                      "(about 15% slower), weaker activity avoids them, and "
-                      "Scene(crossings='allow') goes on regardless")
+                      + ("" if self.scene.crossings == "collapse" else
+                         "Scene(crossings='collapse') also collapses folds at longer junctions "
+                         "(about 15% slower), ")
+                      + "weaker activity avoids them, and Scene(crossings='allow') goes on "
+                        "regardless")
         elif status == P.TOO_MANY_SIDES:
             remedy = ("the tissue has left the vertex model's regime (T1 cascades); weaker "
                       "activity or a larger l0/l' ratio")

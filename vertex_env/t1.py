@@ -343,14 +343,16 @@ def add_folded_vertices(tissue, geom, cand, n):
     there has swept through zero angle, an edge folding over its neighbour: the cells cross,
     and collapsing the vertex's shortest junction is the topological change that undoes it.
     The ``crossings="collapse"`` policy; a pass over every vertex. Returns the new count."""
-    fans = geom.vertex_fans
+    vertex_he = tissue.vertex_he
     edge = geom.edge
-    for v in range(fans.shape[0]):
-        ha = fans[v, 0]
-        if ha < 0 or fans[v, 3] >= 0:
-            continue  # a free slot, or four-fold (held: it resolves by itself)
+    for v in range(vertex_he.shape[0]):
+        ha = vertex_he[v]
+        if ha < 0:
+            continue  # a free slot
         hb = ccw_next(tissue, ha)
         hc = ccw_next(tissue, hb)
+        if ccw_next(tissue, hc) != ha:
+            continue  # four-fold (held: it resolves by itself)
         ax, ay = out_vector(edge, ha)
         bx, by = out_vector(edge, hb)
         cx, cy = out_vector(edge, hc)

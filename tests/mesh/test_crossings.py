@@ -126,3 +126,22 @@ def test_strongly_active_runs_leave_only_tissues(policy):
         assert "crosses itself" in str(e)
         assert e.cells
     assert checked >= 10
+
+
+def test_collapse_policy_skips_free_vertex_slots():
+    """Regression: the fold pass read the vertex table row of a slot a merge had freed (rows
+    of free slots go stale), collapsed a junction that was not there and hung this run at
+    t = 26.72. In a subprocess, so that a hang fails the test instead of stalling the suite."""
+    import subprocess
+    import sys
+
+    code = ("import vertex_env as ve\n"
+            "sim = ve.Simulation(ve.Scene(nx=16, ny=16, p0=3.6, zeta=-0.5, seed=2, l_new=0.02,"
+            " crossings='collapse'))\n"
+            "try:\n    sim.run(30.0)\nexcept ve.NumericalInstabilityError as e:\n"
+            "    assert 'crosses itself' in str(e), e\n"
+            "print('t', sim.t)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert float(out.stdout.split()[-1]) > 26.72
