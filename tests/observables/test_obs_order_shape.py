@@ -58,20 +58,20 @@ def test_run_observables(ordered_run):
 def _merge_times_by_degree(sim, steps):
     """Times of the T1 merges seen from outside the log: a merge leaves a vertex slot
     four-fold that was not four-fold before the step (a vertex changed in a step cannot merge
-    again in it), and the T1 phase runs at the start of the step, at the time before it."""
+    again in it), and the T1 phase ends the step, at the time after it."""
     times = []
     held = set(np.flatnonzero(degrees(sim) == 4))
     for _ in range(steps):
-        t = sim.t
         sim.step(1)
         now = set(np.flatnonzero(degrees(sim) == 4))
-        times += [t] * len(now - held)
+        times += [sim.t] * len(now - held)
         held = now
     return np.array(times)
 
 
 def test_t1_count_and_rate_against_an_independent_count():
-    sim = Simulation(Scene(nx=8, ny=8, seed=4, **ACTIVE))
+    # (counting, not simplicity, is tested: a fold that stops the default policy is allowed)
+    sim = Simulation(Scene(nx=8, ny=8, seed=4, crossings="allow", **ACTIVE))
     times = _merge_times_by_degree(sim, 1500)
     assert len(times) > 20
     assert t1_count(sim) == len(times)
