@@ -44,13 +44,16 @@ class Scene:
         crossings: what happens to cells that are no longer simple polygons. Under every
             policy the T1 rule collapses a junction shorter than ``l0`` that has turned inside
             out (it shrank through zero, or folded over a neighbour, within one step).
-            ``"raise"`` (default): at the end of every compiled call (each ``run``/``step``,
-            and every ``Simulation.chunk_steps`` steps) a crossing stops the run with
-            ``NumericalInstabilityError`` naming the cells. ``"collapse"``: as ``"raise"``,
-            and every step also collapses the shortest junction of any vertex whose edges
-            have turned round (a corner swept through zero angle), whatever its length; a
-            pass over every vertex, about 15% of a step. ``"allow"``: no check; the state may
-            then be no tiling (``Simulation.check`` says so).
+            ``"collapse"`` (default): every step also collapses the shortest junction of any
+            vertex whose edges have turned round (a corner swept through zero angle), whatever
+            its length (a pass over every vertex, 15-23% of a step), and at the end of every
+            compiled call (each ``run``/``step``, and every ``Simulation.chunk_steps`` steps)
+            a crossing that is left stops the run with ``NumericalInstabilityError`` naming the
+            cells. ``"raise"``: the check without the pass (faster; the paper's scene at 64x64
+            then stops within t = 1000 in 12 of 13 runs measured). ``"allow"``: neither; the
+            state may then be no tiling (``Simulation.check`` says so). The default is the one
+            under which the paper's scenes run: 64x64 seeds that stopped at t = 29 and 118
+            under ``"raise"`` reach t = 400.
     """
 
     nx: int = 32
@@ -70,7 +73,7 @@ class Scene:
     tolerance: float = 1e-6
     dtype: str = "float64"
     threads: int = 1
-    crossings: str = "raise"
+    crossings: str = "collapse"
 
     def __post_init__(self):
         object.__setattr__(self, "effects", tuple(self.effects))

@@ -72,8 +72,8 @@ def test_the_same_junction_not_inverted_is_left_alone():
 
 def test_a_crossing_no_t1_undoes_raises_naming_the_cells():
     """A long junction turned inside out (its ends swapped): longer than l0, no T1 candidate.
-    The default policy stops at the end of the call and names the crossing cells."""
-    sim = _lattice()
+    The 'raise' policy stops at the end of the call and names the crossing cells."""
+    sim = _lattice(crossings="raise")
     sim.step(1)
     shorten_junction(sim, J_TEST, -0.5)
     expected = set(crossing_cells(sim.geometry()).tolist())
@@ -91,6 +91,37 @@ def test_allow_goes_on_and_check_says_the_state_is_no_tiling():
     sim.step(3)
     with pytest.raises(TopologyError, match="not simple polygons"):
         sim.check()
+
+
+def test_collapse_undoes_a_longer_fold_that_raise_reports():
+    """A junction of 2 l0 folded over its neighbour (a corner swept through zero angle): no
+    candidate by length, so 'raise' stops; the default 'collapse' merges it and goes on."""
+    for policy in ("raise", "collapse"):
+        sim = _lattice(crossings=policy)
+        sim.step(1)
+        J, E = sim.junctions(), edges(sim)
+        a, b = J[J_TEST]
+        # fold J_TEST over the next junction counter-clockwise at its first end
+        others = [k for k in np.flatnonzero(sim.junction_alive)
+                  if k != J_TEST and a in J[k]]
+        k = others[0]
+        d = E[k] if J[k][0] == a else -E[k]
+        turn = np.array([[np.cos(0.05), -np.sin(0.05)], [np.sin(0.05), np.cos(0.05)]])
+        for sign in (1.0, -1.0):
+            new = sim.tissue.pos[a] + 2 * L0 * (turn if sign > 0 else turn.T) @ (d / np.linalg.norm(d))
+            old = sim.tissue.pos[b].copy()
+            sim.tissue.pos[b] = new  # in the frame of a (the junction does not cross the box)
+            if len(crossing_cells(sim.geometry())):
+                break
+            sim.tissue.pos[b] = old
+        assert len(crossing_cells(sim.geometry())), "the fold was not staged"
+        if policy == "raise":
+            with pytest.raises(NumericalInstabilityError, match="crosses itself"):
+                sim.step(1)
+        else:
+            sim.step(1)
+            assert J_TEST in sim.t1_events["junction"]
+            sim.check()
 
 
 def test_unknown_policy_is_refused():
