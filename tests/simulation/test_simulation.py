@@ -272,9 +272,12 @@ def test_instability_raises_and_keeps_the_last_good_state():
     assert e.step == sim.steps and e.time == pytest.approx(sim.t) and 0 < e.step < 2000
     assert len(e.cells) > 0 and "dt" in str(e)
     sim.check(simple=False)  # a valid tiling, not the broken one (its cells may cross: the
-    # call went through such states; the message then names them). The reference allows
-    # crossings: same trajectory, but its own call must not stop at them
-    ref = Simulation(sc.replace(crossings="allow"))
-    ref.step(e.step)
+    # call went through such states; the message then names them). The reference run may
+    # stop on such a crossing at the end of its one call: it keeps that state, which is the one
+    ref = Simulation(sc)
+    try:
+        ref.step(e.step)
+    except NumericalInstabilityError as end:
+        assert "crosses itself" in str(end) and ref.steps == e.step
     assert np.allclose(sim.vertices, ref.vertices, rtol=0, atol=1e-12)
     assert np.allclose(sim.tensions, ref.tensions, rtol=0, atol=1e-15)
