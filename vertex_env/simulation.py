@@ -359,6 +359,20 @@ class Simulation:
         return out
 
     @property
+    def t1_count(self) -> int:
+        """Number of T1 transitions (counted at their merge) so far: a running tally, so a call
+        costs only the log chunks drained since the last one (``len(t1_events)`` rebuilds the
+        whole history)."""
+        self._drain_events()
+        counted, total = getattr(self, "_t1_tally", (0, 0))
+        if counted > len(self._events):  # the log was replaced (restore, load): count afresh
+            counted, total = 0, 0
+        for chunk in self._events[counted:]:
+            total += int(np.count_nonzero(chunk[:, 1] == EVENT_MERGE))
+        self._t1_tally = (len(self._events), total)
+        return total
+
+    @property
     def effect_calls(self) -> dict:
         """How many times each effect was evaluated (shows that disabled effects cost nothing)."""
         from .effects import (CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSION,
@@ -390,6 +404,35 @@ class Simulation:
         sim._events = [e.copy() for e in self._events]
         sim._work.calls[:] = 0
         return sim
+
+    def restore(self, other: "Simulation") -> "Simulation":
+        """Put this simulation, in place, into exactly the state of ``other`` (what
+        ``other.copy()`` would give: positions, tensions, topology, clock, holds, T1 history,
+        scene). Every array keeps its identity, so a ``SimulationBatch`` holding this simulation
+        stays valid (an environment's reset uses it). Both need the same tissue size, effects,
+        integrator and threads."""
+        if not isinstance(other, Simulation):
+            raise TypeError(f"restore() takes a Simulation, got {type(other).__name__}")
+        mine = (self._tissue.pos.shape, self._tissue.junction_alive.shape,
+                self._tissue.cell_he.shape, self._tissue.events.shape, self._flags,
+                self.scene.threads)
+        theirs = (other._tissue.pos.shape, other._tissue.junction_alive.shape,
+                  other._tissue.cell_he.shape, other._tissue.events.shape, other._flags,
+                  other.scene.threads)
+        if mine != theirs:
+            raise ValueError("restore() needs a simulation of the same tissue size, effects, "
+                             f"integrator and threads (shapes and flags {theirs} against {mine})")
+        for dst, src in zip(self._tissue, other._tissue):
+            dst[...] = src
+        from .geometry import build_cell_table
+
+        build_cell_table(self._tissue, self._geom)
+        self.scene = other.scene
+        self._params[:] = other._params
+        self._events = [e.copy() for e in other._events]
+        self._t1_tally = getattr(other, "_t1_tally", (0, 0))
+        self._work.calls[:] = 0
+        return self
 
     # ------------------------------------------------------------------ checkpoints
     def save(self, path) -> Path:

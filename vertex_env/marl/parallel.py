@@ -47,7 +47,7 @@ def task_id(task: str) -> str:
 
 def make_task_env(task: str, render_mode=None, config=None, **options):
     """The Gymnasium task env (unwrapped) of a task id, with make-time options."""
-    entry_point, kwargs = ENV_IDS[task_id(task)]
+    entry_point, kwargs = ENV_IDS[task_id(task)][:2]
     return load_env_creator(entry_point)(render_mode=render_mode, config=config,
                                          **{**kwargs, **options})
 
