@@ -48,14 +48,14 @@ class EnvSpec:
             task = env.task
             lay = env.layout if env.marl_config["flat"] else None
             return cls("marl", env.task_name, (1,), tuple(task.config["zeta_range"]),
-                       float(task._scene.zeta), np.asarray(task._scene.box, float),
+                       float(task.scene.zeta), np.asarray(task.scene.box, float),
                        tuple(task.config["regions"]), tuple(task.config["grid"]), lay,
-                       env.marl_config["window"], tuple(env._bins))
+                       env.window, tuple(env.bins))
         u = env.unwrapped
         lay = u.flat_layout if u.config["flat"] else None
-        return cls("single", u.env_name, tuple(u.action_space.shape),
-                   tuple(u.config["zeta_range"]), float(u._scene.zeta),
-                   np.asarray(u._scene.box, float), tuple(u.config["regions"]),
+        return cls("single", u.name, tuple(u.action_space.shape),
+                   tuple(u.config["zeta_range"]), float(u.scene.zeta),
+                   np.asarray(u.scene.box, float), tuple(u.config["regions"]),
                    tuple(u.config["grid"]), lay)
 
     def field(self, observation, key):
@@ -66,8 +66,10 @@ class EnvSpec:
         return np.asarray(observation)[where].reshape(shape)
 
     def action_for_zeta(self, zeta):
-        lo, hi = self.zeta_range
-        return np.clip(2.0 * (np.asarray(zeta, np.float64) - lo) / (hi - lo) - 1.0, -1.0, 1.0)
+        """The action (clipped to [-1, 1]) that applies ``zeta`` (``vertex_env.envs.ZetaMap``)."""
+        from vertex_env.envs.zeta import ZetaMap
+
+        return ZetaMap(self.zeta_range).normalised(zeta)
 
 
 class Policy:
@@ -148,7 +150,7 @@ class FeedbackController(Policy):
         self.zeta_passive = hi
         self.q_saturation = float(q_saturation)
         self.radius = float(radius)
-        self.placement = spec.task.endswith("DefectPlacement-v0")
+        self.placement = "DefectPlacement" in spec.task
         ry, rx = spec.regions
         i, j = np.divmod(np.arange(ry * rx), rx)
         self._centres = np.stack([(j + 0.5) / rx, (i + 0.5) / ry], axis=1)  # box fractions

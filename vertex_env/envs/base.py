@@ -109,6 +109,63 @@ class VertexEnv(gym.Env):
         """Validators of every option (class-level, so they are never pickled)."""
         return {**COMMON_RULES, **self.task_rules}
 
+    # ================================================================== public seams
+    # What the multi-agent env, the agents and vector envs read (documented, stable names).
+    @classmethod
+    def option_rules(cls) -> dict:
+        """Validators of every option of this env, by name."""
+        return {**COMMON_RULES, **cls.task_rules}
+
+    @classmethod
+    def option_names(cls) -> set:
+        """Every option name ``gymnasium.make`` and ``reset(options=)`` accept (and the scene
+        fields)."""
+        return set(cls.option_rules()) | {"scene", "reward_weights"}
+
+    @property
+    def scene(self):
+        """The scene of the current episode (the make-time scene before the first reset)."""
+        return self._scene
+
+    @property
+    def zeta_map(self):
+        """The map between actions and zeta of this env's ``zeta_range`` (``envs.zeta``)."""
+        from .zeta import ZetaMap
+
+        return ZetaMap(self.config["zeta_range"])
+
+    @property
+    def last_measurement(self) -> dict | None:
+        """What the last step (or reset) measured: ``S``, ``director`` (per cell), ``box``,
+        ``defects`` (the finder's table or None) and the task's entries."""
+        return getattr(self, "_prev", None)
+
+    @property
+    def last_defects(self):
+        """The defect table of the last measurement (None when the finder did not run)."""
+        return getattr(self, "_last_defects", None)
+
+    def bin_cells(self, shape) -> np.ndarray:
+        """Flat bin index (row = y, column = x) of every cell's wrapped centre on a
+        ``shape = (rows, cols)`` grid of the box, at the current state."""
+        return self._bin_cells(shape)
+
+    @property
+    def control_steps(self) -> int:
+        """Integrator steps in one control interval of the current episode."""
+        return self._n_interval
+
+    def zeta_for_step(self, action) -> np.ndarray:
+        """The per-cell zeta that ``step(action)`` would apply (the action checked: a bad one
+        raises ``ValueError``); nothing changes."""
+        return self._cell_zeta(self._check_action(action))
+
+    def advance_externally(self, failure=None) -> None:
+        """Declare that the tissue has already been advanced through the coming step's control
+        interval (by a batch of tissues, ``vector.BatchedVectorEnv``), with ``failure`` its
+        ``NumericalInstabilityError`` or None: the next ``step()`` then only measures."""
+        self._advanced = (failure,)
+
     @classmethod
     def default_config(cls) -> dict:
         """Every option with its default (a fresh dict; change it and pass it as ``config``)."""
@@ -164,15 +221,12 @@ class VertexEnv(gym.Env):
     # ================================================================== actions
     def zeta_for_action(self, action) -> np.ndarray:
         """The zeta values an action (same shape as the action space) stands for (float64)."""
-        lo, hi = self.config["zeta_range"]
-        a = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
-        return lo + (a + 1.0) * 0.5 * (hi - lo)
+        return self.zeta_map.zeta(action)
 
     def action_for_zeta(self, zeta) -> np.ndarray:
         """The action (float32) that applies ``zeta`` (a number or an array of the action shape)."""
-        lo, hi = self.config["zeta_range"]
         z = np.broadcast_to(np.asarray(zeta, np.float64), self._action_shape)
-        return (2.0 * (z - lo) / (hi - lo) - 1.0).astype(np.float32)
+        return self.zeta_map.action(z).astype(np.float32)
 
     def _check_action(self, action) -> np.ndarray:
         if isinstance(action, (list, tuple)):
@@ -335,8 +389,7 @@ class VertexEnv(gym.Env):
         o["nematic"][0] = (np.bincount(idx, d[:, 0], n_bins) / denom).reshape(gy, gx)
         o["nematic"][1] = (np.bincount(idx, d[:, 1], n_bins) / denom).reshape(gy, gx)
         o["elongation"][:] = (np.bincount(idx, geom.elongation, n_bins) / denom).reshape(gy, gx)
-        lo, hi = self.config["zeta_range"]
-        zn = np.clip(2.0 * (sim.tissue.zeta - lo) / (hi - lo) - 1.0, -1.0, 1.0)
+        zn = self.zeta_map.normalised(sim.tissue.zeta)
         o["zeta"][:] = (np.bincount(idx, zn, n_bins) / denom).reshape(gy, gx)
         o["time"][0] = min(1.0, self._step_count / self.config["episode_steps"])
         S = nematic_order(sim)
@@ -492,8 +545,7 @@ class VertexEnv(gym.Env):
         raise NotImplementedError
 
     def _activity_cost(self, zeta) -> float:
-        lo, hi = self.config["zeta_range"]
-        return -float(np.mean(np.abs(zeta))) / max(abs(lo), abs(hi))
+        return self.zeta_map.cost(zeta)
 
 
 def _jsonable(value):

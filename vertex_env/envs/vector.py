@@ -5,7 +5,10 @@ modes, infos), except that the B tissues of a step advance in one compiled call
 (``SimulationBatch``: one replica per thread, bit-identical to advancing each alone) before each
 environment measures its observation and reward. So it returns exactly what ``SyncVectorEnv``
 returns for the same environments, seeds and actions (``tests/envs/test_vector.py``), faster on a
-machine with more than one core.
+machine with more than one core. It talks to each env through the env's documented seams
+(``zeta_for_step``, ``control_steps``, ``advance_externally``, ``failure``). It works for the v0
+envs; the v1 envs have a native vector env (``native_vector``) that batches their measurements
+too.
 
     envs = vertex_env.envs.batched_vector_env("vertex_env/Nematic-v0", 8, nx=16, ny=16)
     obs, info = envs.reset(seed=0)
@@ -18,6 +21,7 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from gymnasium.vector.utils import iterate
 
 from ..batch import SimulationBatch
+from .base import VertexEnv
 
 
 class BatchedVectorEnv(SyncVectorEnv):
@@ -43,13 +47,14 @@ class BatchedVectorEnv(SyncVectorEnv):
             if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset_envs[i]:
                 continue  # SyncVectorEnv resets it in this call instead of stepping it
             u = env.unwrapped
-            if u.sim is None or u._failure is not None or _changes_actions(env):
+            if not isinstance(u, VertexEnv) or u.sim is None or u.failure is not None \
+                    or not passes_actions_through(env):
                 continue  # it steps its own tissue in step() (or raises there, as in Sync)
-            ready.append((u, u._cell_zeta(u._check_action(actions[i]))))  # bad actions raise
+            ready.append((u, u.zeta_for_step(actions[i])))  # bad actions raise here
         groups = {}
         for u, zeta in ready:  # no tissue is touched before every action has been checked
             u.sim.set_zeta(zeta)
-            groups.setdefault(u._n_interval, []).append(u)
+            groups.setdefault(u.control_steps, []).append(u)
         for n, group in groups.items():  # one batch per control interval (one for one config)
             sims = [u.sim for u in group]
             if not self._batchable(sims):
@@ -57,23 +62,38 @@ class BatchedVectorEnv(SyncVectorEnv):
             batch = self._batch_of(sims)
             status = batch.step(n)
             for k, u in enumerate(group):
-                u._advanced = (batch.errors.get(k) if status[k] != 0 else None,)
+                u.advance_externally(batch.errors.get(k) if status[k] != 0 else None)
         return super().step(actions)
 
     @staticmethod
     def _batchable(sims):
-        flags = {s._flags for s in sims}
+        flags = {s.scene.flags for s in sims}
         return len(flags) == 1 and all(s.scene.integrator != "adaptive" for s in sims)
 
 
-def _changes_actions(env) -> bool:
-    """Whether a wrapper between the vector env and the task env transforms actions (then the
-    task env must compute its zeta from what the wrapper passes on, in its own step())."""
+def _safe_steps():
+    from gymnasium.wrappers import (OrderEnforcing, PassiveEnvChecker, RecordEpisodeStatistics,
+                                    TimeLimit)
+
+    return {gym.Wrapper.step, gym.ObservationWrapper.step, gym.RewardWrapper.step,
+            TimeLimit.step, OrderEnforcing.step, PassiveEnvChecker.step,
+            RecordEpisodeStatistics.step}
+
+
+def passes_actions_through(env) -> bool:
+    """Whether every wrapper between the vector env and the task env hands the action on
+    unchanged: each one's ``step`` is Gymnasium's own for wrappers that do not touch actions
+    (``TimeLimit``, ``OrderEnforcing``, ``PassiveEnvChecker``, ``RecordEpisodeStatistics``,
+    observation and reward wrappers). Any other wrapper with a ``step`` of its own (an
+    ``ActionWrapper``, or a plain ``Wrapper`` that changes actions inside ``step``) may change
+    them, so that env is left out of the batch and steps its own tissue: what it does is
+    honoured, as in ``SyncVectorEnv``."""
+    safe = _safe_steps()
     while isinstance(env, gym.Wrapper):
-        if isinstance(env, gym.ActionWrapper):
-            return True
+        if type(env).step not in safe:
+            return False
         env = env.env
-    return False
+    return True
 
 
 def batched_vector_env(env_id: str, num_envs: int, vector_kwargs=None, **env_kwargs):

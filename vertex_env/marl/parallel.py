@@ -214,6 +214,16 @@ class VertexParallelEnv(ParallelEnv):
         return self.action_spaces[agent]
 
     @property
+    def bins(self) -> tuple:
+        """Bins of the task's observation grid per region: (rows, cols)."""
+        return self._bins
+
+    @property
+    def window(self) -> int:
+        """Bins an agent's window adds around its region on every side."""
+        return self.marl_config["window"]
+
+    @property
     def layout(self) -> dict:
         """Where each Dict entry of an agent's observation sits in the flat one: key -> (slice,
         shape)."""
@@ -225,7 +235,7 @@ class VertexParallelEnv(ParallelEnv):
         if options:
             if not isinstance(options, dict):
                 raise ConfigError(f"reset options must be a dict, got {type(options).__name__}")
-            known = set(self.task._rules) | {"scene", "reward_weights"} | set(SCENE_FIELDS)
+            known = self.task.option_names() | set(SCENE_FIELDS)
             task_options = {}
             for key, value in options.items():
                 if key == "reward_mode":
@@ -249,10 +259,8 @@ class VertexParallelEnv(ParallelEnv):
         w = self.marl_config["window"]
         self._half = np.array([(self._bins[1] / 2 + w) * box[0] / gx,
                                (self._bins[0] / 2 + w) * box[1] / gy])
-        lo, hi = cfg["zeta_range"]
-        z0 = float(self.task._scene.zeta)
-        self._own = np.full(len(self.agents), np.clip(2.0 * (z0 - lo) / (hi - lo) - 1.0,
-                                                      -1.0, 1.0), np.float64)
+        z0 = float(self.task.scene.zeta)
+        self._own = np.full(len(self.agents), self.task.zeta_map.normalised(z0), np.float64)
         self._task_obs = obs
         local_nematic = self.marl_config["reward_mode"] == "local" and self._is_nematic
         self._prev_local = self._local_order() if local_nematic else None
@@ -316,7 +324,7 @@ class VertexParallelEnv(ParallelEnv):
         sp = self.dict_observation_space.spaces
         if "defects" in sp:
             per["defects"], per["defect_mask"] = local.local_defect_tables(
-                self.task._last_defects, self._centres, self._half, self._box,
+                self.task.last_defects, self._centres, self._half, self._box,
                 sp["defect_mask"].shape[0])
         if "direction" in sp:
             per["direction"] = np.broadcast_to(task_obs["direction"], (n, 2))
@@ -343,10 +351,10 @@ class VertexParallelEnv(ParallelEnv):
         return isinstance(self.task, NematicEnv)
 
     def _region_of_cell(self):
-        return self.task._bin_cells(self.regions)
+        return self.task.bin_cells(self.regions)
 
     def _local_order(self) -> np.ndarray:
-        m = self.task._prev
+        m = self.task.last_measurement
         n = len(self.possible_agents)
         if getattr(self.task, "phi", None) is None:
             return local.region_pair_order(self.task.sim, m["director"], self._region_of_cell(),
@@ -355,9 +363,8 @@ class VertexParallelEnv(ParallelEnv):
                                             self._region_of_cell(), n)
 
     def _activity(self) -> np.ndarray:
-        lo, hi = self.task.config["zeta_range"]
-        z = self.task.zeta_for_action(self._own)
-        return -np.abs(z) / max(abs(lo), abs(hi))
+        zmap = self.task.zeta_map
+        return -np.abs(zmap.zeta(self._own)) / max(abs(zmap.lo), abs(zmap.hi))
 
     def _local_terms(self) -> list:
         w = self.task.config["reward_weights"]
@@ -369,7 +376,7 @@ class VertexParallelEnv(ParallelEnv):
             return [{"order": float(w["order"] * order[k]), "gain": float(w["gain"] * gain[k]),
                      "activity": float(activity[k])} for k in range(len(order))]
         if isinstance(self.task, DefectPlacementEnv):
-            m = self.task._prev
+            m = self.task.last_measurement
             found = m["defects"]
             d = m["target_distance"]
             sigma = self.task.config["target_sigma"]
