@@ -31,3 +31,57 @@ def assert_same_obs(a, b):
 @pytest.fixture(params=IDS)
 def env_id(request):
     return request.param
+
+
+# ---------------------------------------------------------------------------- v1
+V1_IDS = ("vertex_env/Nematic-v1", "vertex_env/NematicDirected-v1",
+          "vertex_env/DefectPlacement-v1")
+# 8 x 8 tissues, a 4-state bank warmed up for 5 time units, half-unit control steps
+SMALL_V1 = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _bank_dir(tmp_path_factory):
+    """Banks of the tests go to a fresh folder (the real cache is left alone)."""
+    import os
+
+    folder = tmp_path_factory.mktemp("banks")
+    old = os.environ.get("VERTEX_ENV_BANK_DIR")
+    os.environ["VERTEX_ENV_BANK_DIR"] = str(folder)
+    yield folder
+    if old is None:
+        os.environ.pop("VERTEX_ENV_BANK_DIR", None)
+    else:
+        os.environ["VERTEX_ENV_BANK_DIR"] = old
+
+
+def make_v1(env_id="vertex_env/Nematic-v1", **kw):
+    return gym.make(env_id, **{**SMALL_V1, **kw})
+
+
+@pytest.fixture(params=V1_IDS)
+def v1_id(request):
+    return request.param
+
+
+def same(a, b, path=""):
+    """Equal bit for bit, with the same types and dtypes, recursively (tuples, dicts, arrays)."""
+    if isinstance(a, (tuple, list)):
+        assert isinstance(b, (tuple, list)) and len(a) == len(b), path
+        for k, (x, y) in enumerate(zip(a, b)):
+            same(x, y, f"{path}[{k}]")
+    elif isinstance(a, dict):
+        assert isinstance(b, dict) and a.keys() == b.keys(), (path, set(a) ^ set(b))
+        for k in a:
+            same(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, np.ndarray):
+        assert isinstance(b, np.ndarray) and a.dtype == b.dtype and a.shape == b.shape, \
+            (path, a.dtype, b.dtype, a.shape, b.shape)
+        if a.dtype == object:
+            for k, (x, y) in enumerate(zip(a, b)):
+                same(x, y, f"{path}[{k}]")
+        else:
+            np.testing.assert_array_equal(a, b, err_msg=path)
+    else:
+        assert type(a) is type(b), (path, type(a), type(b))
+        assert a == b or (a != a and b != b), (path, a, b)

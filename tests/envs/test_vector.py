@@ -83,3 +83,24 @@ def test_action_wrappers_keep_the_env_out_of_the_batch():
     actions = np.full(sync.action_space.shape, 0.25, np.float32)
     for _ in range(2):
         _same(sync.step(actions), batched.step(actions))
+
+
+class _Halve(gym.Wrapper):
+    """A plain wrapper (not an ActionWrapper) that changes the action inside step()."""
+
+    def step(self, action):
+        return self.env.step(0.5 * action - 0.5)
+
+
+def test_plain_wrappers_that_change_actions_are_honoured():
+    def make():
+        return _Halve(gym.make("vertex_env/Nematic-v0", **KW))
+
+    sync = SyncVectorEnv([make, make])
+    batched = BatchedVectorEnv([make, make])
+    _same(sync.reset(seed=2), batched.reset(seed=2))
+    actions = np.full(sync.action_space.shape, 0.8, np.float32)
+    for _ in range(2):
+        _same(sync.step(actions), batched.step(actions))
+    expected = batched.envs[0].unwrapped.zeta_map.zeta(0.5 * 0.8 - 0.5)
+    np.testing.assert_allclose(batched.envs[0].unwrapped.sim.zeta, expected, rtol=1e-6)

@@ -313,6 +313,18 @@ class StepEngine:
         info.update(self.env_cls.task_info(self, i, out))
         return info
 
+    # ================================================================== pickling
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_lists"] = None   # numba typed lists and batches: rebuilt on first use
+        state["_batch"] = None
+        state["_bank"] = None    # the bank is found again (in the process or on disk)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self.geoms = [None if s is None else s.geometry() for s in self.sims]
+
     # ================================================================== batches
     def _typed_lists(self):
         if self._lists is None:
