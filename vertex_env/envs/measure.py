@@ -31,9 +31,10 @@ Layouts (the ``CI_*``, ``CF_*``, ``OUT_*`` and ``R_*`` names index the arrays):
   placement term is left at 0 for the finder's distance (added by the env), stray (-sum |q|
   away from the target), activity; the last column, ``failure``, is 0 here. At a reset
   (``active = 2``) the terms are 0. ``prev`` then takes this measurement.
-* ``region_acc`` (R, 4) float64: per region of the action grid (cells by their centre now),
+* ``region_acc`` (R, 5) float64: per region of the action grid (cells by their centre now),
   the sum and count of the pair products n_c . n_c' (a pair counts for the region of each of its
-  cells) and the sum and count of n_c . u (cells with a director).
+  cells) and the sum and count of n_c . u (cells with a director), and sum |q| of the charged
+  vertices in the region (by position) farther than the radius from the target.
 """
 import numba
 import numpy as np
@@ -58,8 +59,8 @@ MEASURE_AFTER_STEP, MEASURE_AT_RESET = 1, 2  # the codes of ``active``
  OUT_S_KAPPA_DIRECTION, OUT_MEAN_ELONGATION, OUT_ABS_CHARGE, OUT_CHARGED,
  OUT_CHARGE_NEAR_TARGET, OUT_ABS_CHARGE_AWAY, OUT_MEAN_ABS_ZETA) = range(13)
 N_OUT = 13
-R_PAIR_SUM, R_PAIR_COUNT, R_DIRECTION_SUM, R_DIRECTION_COUNT = range(4)
-N_R = 4
+R_PAIR_SUM, R_PAIR_COUNT, R_DIRECTION_SUM, R_DIRECTION_COUNT, R_CHARGE_AWAY = range(5)
+N_R = 5
 MAX_CHARGE_DENSITY = 2.0  # bins of the charge grid are clipped to [-2, 2]
 INV_PI = 1.0 / np.pi
 
@@ -239,6 +240,9 @@ def measure_arrays(he_cell, he_prev, junction_alive, vertex_he, pos, box, zeta, 
                 near += charge
             else:
                 away += abs(charge)
+                jx = min(max(np.int64(x * (rx / lx)), 0), rx - 1)
+                jy = min(max(np.int64(y * (ry / ly)), 0), ry - 1)
+                region_acc[jy * rx + jx, R_CHARGE_AWAY] += abs(charge)
     # ---- the observation row
     o_nem = cfg_i[CI_NEMATIC]
     o_el = cfg_i[CI_ELONGATION]

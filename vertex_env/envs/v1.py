@@ -266,18 +266,33 @@ class VertexEnvV1(gym.Env):
     def region_orders(self) -> dict:
         """Per region of the action grid (cells by their centre now), from the last measurement:
         ``pair`` = <n_c . n_c'> over the adjacent pairs with a cell in the region (0 if none),
-        ``direction`` = <cos 2(psi_c - phi)> over its cells (0 if none or no direction)."""
+        ``direction`` = <cos 2(psi_c - phi)> over its cells (0 if none or no direction),
+        ``charge_away`` = sum |q| of the exact charges of its vertices (by position) farther
+        than ``success_radius`` from the target (DefectPlacement; 0 otherwise)."""
         acc = self.engine.scratch.region_acc[0]
         pair = np.where(acc[:, M.R_PAIR_COUNT] > 0,
                         acc[:, M.R_PAIR_SUM] / np.maximum(acc[:, M.R_PAIR_COUNT], 1), 0.0)
         direction = np.where(acc[:, M.R_DIRECTION_COUNT] > 0, acc[:, M.R_DIRECTION_SUM]
                              / np.maximum(acc[:, M.R_DIRECTION_COUNT], 1), 0.0)
-        return {"pair": pair, "direction": direction}
+        return {"pair": pair, "direction": direction,
+                "charge_away": acc[:, M.R_CHARGE_AWAY].copy()}
 
     @property
     def last_defects(self):
         """The defects of the last measurement (the finder's table), or None if not found."""
         return self.engine.defects[0] if hasattr(self.engine, "defects") else None
+
+    @property
+    def episode_parameters(self) -> dict:
+        """The task's draws of the current episode (``phi`` of NematicDirected; ``target`` and
+        ``target_fraction`` of DefectPlacement)."""
+        p = self.engine.params[0]
+        return {} if p is None else dict(p)
+
+    @property
+    def horizon(self):
+        """The registered ``max_episode_steps`` of this env's id (None if unregistered)."""
+        return None if self.spec is None else self.spec.max_episode_steps
 
     def observation_buffer(self) -> np.ndarray:
         """The flat float32 buffer the last observation was written into (do not modify)."""

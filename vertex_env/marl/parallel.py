@@ -15,10 +15,9 @@ import warnings
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.envs.registration import load_env_creator
 from pettingzoo import ParallelEnv
 
-from ..envs import ENV_IDS
+from ..envs import factory
 from ..envs.base import KIND_CODES, flat_layout
 from ..envs.config import SCENE_FIELDS, ConfigError, check_bool, check_choice, check_int
 from ..envs.defect_placement import DefectPlacementEnv
@@ -38,18 +37,13 @@ MARL_SPACE_KEYS = ("window", "local_defects", "flat")
 
 def task_id(task: str) -> str:
     """The full Gymnasium id of a task name (``"Nematic-v0"`` or ``"vertex_env/Nematic-v0"``)."""
-    full = task if task.startswith("vertex_env/") else f"vertex_env/{task}"
-    if full not in ENV_IDS:
-        raise ConfigError(f"task must be one of {list(ENV_IDS)} (the prefix 'vertex_env/' may be "
-                          f"left out), got {task!r}")
-    return full
+    return factory.task_id(task)
 
 
 def make_task_env(task: str, render_mode=None, config=None, **options):
-    """The Gymnasium task env (unwrapped) of a task id, with make-time options."""
-    entry_point, kwargs = ENV_IDS[task_id(task)][:2]
-    return load_env_creator(entry_point)(render_mode=render_mode, config=config,
-                                         **{**kwargs, **options})
+    """The Gymnasium task env (unwrapped) of a task id, with make-time options
+    (``vertex_env.envs.factory.task_env``)."""
+    return factory.task_env(task, render_mode=render_mode, config=config, **options)
 
 
 def env_name(task: str) -> str:

@@ -173,7 +173,9 @@ def make_agent_vec_env(task="vertex_env/Nematic-v0", n_envs: int = 1, seed: int 
     options = {**options, "flat": True}
 
     def factory():
-        return JointEnv(VertexParallelEnv(task, **options))
+        from .tasks import parallel_env
+
+        return JointEnv(parallel_env(task, **options))
 
     venv = AgentVecEnv(vec_env_cls([factory for _ in range(n_envs)], **(vec_env_kwargs or {})))
     if seed is not None:

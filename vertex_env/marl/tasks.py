@@ -3,11 +3,17 @@ from __future__ import annotations
 
 from pettingzoo.utils import parallel_to_aec, wrappers
 
+from ..envs import factory
 from .parallel import VertexParallelEnv
 
 
 def parallel_env(task="vertex_env/Nematic-v0", render_mode=None, config=None, **options):
-    """The multi-agent task as a PettingZoo ``ParallelEnv`` (see ``VertexParallelEnv``)."""
+    """The multi-agent task as a PettingZoo ``ParallelEnv``: ``VertexParallelEnv`` for the
+    -v0 ids, ``parallel_v1.VertexParallelEnvV1`` for the -v1 ids."""
+    if factory.task_id(task).endswith("-v1"):
+        from .parallel_v1 import VertexParallelEnvV1
+
+        return VertexParallelEnvV1(task, render_mode=render_mode, config=config, **options)
     return VertexParallelEnv(task, render_mode=render_mode, config=config, **options)
 
 
