@@ -1,29 +1,23 @@
-"""Train a stable-baselines3 agent on a vertex_env task, then evaluate it against the baselines.
+"""Train stable-baselines3 agents on a vertex_env task, one or several seeds, then test them.
 
-    python train.py --env vertex_env/Nematic-v0 --algo ppo --timesteps 100000 --n-envs 2 \
-        --seed 0 --out runs/nematic-ppo --nx 12 --ny 12 --episode-steps 50
-    python train.py ... --algo sac                       # SAC instead of PPO
-    python train.py ... --marl                           # PettingZoo route: one agent per region,
-                                                         # one shared policy (parameter sharing)
-    python train.py ... --resume runs/nematic-ppo/checkpoints/ppo_40000_steps.zip
+    python train.py --env vertex_env/Nematic-v1 --algo ppo --seeds 0,1,2 --out runs/nematic
+    python train.py ... --timesteps 50000 --n-envs 16     # override the YAML's values
+    python train.py ... --hyperparams '{"learning_rate": 1e-4, "policy_kwargs": {"net_arch": [32]}}'
+    python train.py ... --marl                            # PettingZoo route, parameter sharing
+    python train.py ... --resume runs/nematic/seed0/checkpoints/ppo_40000_steps.zip
 
-Single-agent route: ``n-envs`` Gymnasium envs in subprocesses (``SubprocVecEnv``; ``--dummy``
-keeps them in process), each in ``Monitor``. Multi-agent route (``--marl``): ``n-envs`` copies of
-``vertex_env.marl.parallel_env`` with one SB3 slot per agent (``vertex_env.marl.sb3``); timesteps
-then count agent steps (one env step = n_agents timesteps). Observations are flat in both routes
-(``MlpPolicy``).
+Hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-baselines3-zoo format: one
+entry per task id; ``--hyperparams-file`` another file, ``--hyperparams`` JSON overrides).
 
-Writes into ``--out`` (see ``agents.training``): ``run_config.json``, ``model.zip``,
-``checkpoints/``, ``tb/`` (TensorBoard), ``monitor/``, ``episodes.csv``, and at the end (unless
-``--eval-episodes 0``) ``evaluation.md`` / ``.csv`` / ``.png`` / ``.json`` (the model against the
-constant, random and feedback baselines on ``--eval-episodes`` seeds from ``--eval-seed``) and
-``learning_curve.png``. ``--resume PATH`` continues from a checkpoint until ``--timesteps`` in
-total (the step count is kept; SAC's replay buffer is reloaded when it was saved beside it).
-
-Task options: ``--nx``, ``--ny``, ``--episode-steps``, ``--env-kwargs '{"regions": [4, 4]}'``
-(JSON, any option of the env); ``--reward-mode`` / ``--window`` for the multi-agent route.
-Algorithm options: ``--learning-rate``, ``--n-steps``, ``--batch-size``, ``--hyperparams`` (JSON
-of further keyword arguments of the SB3 class, e.g. ``{"ent_coef": 0.01}``).
+The training env of a -v1 task is one native vector env of ``n_envs`` replicas
+(``vertex_env.envs.sb3.SB3VecEnv``; ``--vec subproc|dummy`` for Gymnasium envs in processes or in
+process, the only route for -v0 ids); every route is in ``VecMonitor`` and, with ``normalize``,
+``VecNormalize`` (statistics saved beside every model). During training an ``EvalCallback``
+plays ``--val-episodes`` validation episodes every ``--eval-freq`` timesteps (start states
+from bank 1, the same episodes at every evaluation) and keeps the best model. At the end the
+best model (with its statistics) and the baselines are tested on ``--eval-episodes`` seeds from
+``--eval-seed`` (start states from bank 2). Each seed writes ``--out/seed<k>`` (see
+``agents.training``); with several seeds ``--out/seeds.md`` sums them up.
 """
 from __future__ import annotations
 
@@ -39,72 +33,98 @@ ALGOS = ("ppo", "sac")
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--env", default="vertex_env/Nematic-v0", help="Gymnasium id of the task")
+    p.add_argument("--env", default="vertex_env/Nematic-v1", help="Gymnasium id of the task")
     p.add_argument("--algo", default="ppo", choices=ALGOS)
-    p.add_argument("--timesteps", type=int, default=100_000, help="total SB3 timesteps")
-    p.add_argument("--n-envs", type=int, default=2, help="env copies (subprocesses)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", required=True, help="run folder")
+    p.add_argument("--seeds", default=None, help="training seeds, e.g. 0,1,2 (one run each)")
+    p.add_argument("--seed", type=int, default=0, help="the training seed (without --seeds)")
+    p.add_argument("--out", required=True, help="run folder (one seed<k> folder per seed)")
+    p.add_argument("--hyperparams-file", default=None,
+                   help="YAML of hyperparameters per task (default agents/hyperparams/<algo>.yml)")
+    p.add_argument("--hyperparams", default="{}", help="JSON overrides of the YAML entry")
+    p.add_argument("--timesteps", type=int, help="total SB3 timesteps (YAML: n_timesteps)")
+    p.add_argument("--n-envs", type=int, help="env copies (YAML: n_envs)")
+    p.add_argument("--vec", default="auto", choices=("auto", "native", "subproc", "dummy"),
+                   help="training VecEnv: native vector env (-v1 default), SubprocVecEnv or "
+                        "DummyVecEnv")
+    p.add_argument("--dummy", action="store_true", help="same as --vec dummy")
     p.add_argument("--marl", action="store_true", help="PettingZoo route, parameter sharing")
-    p.add_argument("--reward-mode", default="shared", choices=("shared", "local"),
-                   help="multi-agent reward (default shared)")
+    p.add_argument("--reward-mode", default="shared", choices=("shared", "local"))
     p.add_argument("--window", type=int, default=None, help="multi-agent window (bins)")
     p.add_argument("--nx", type=int)
     p.add_argument("--ny", type=int)
-    p.add_argument("--episode-steps", type=int)
+    p.add_argument("--max-episode-steps", type=int, help="-v1: the horizon (default registered)")
+    p.add_argument("--episode-steps", type=int, help="-v0: the horizon option of the env")
     p.add_argument("--env-kwargs", default="{}", help="JSON dict of further env options")
-    p.add_argument("--learning-rate", type=float)
-    p.add_argument("--n-steps", type=int, help="PPO: steps per env per update")
-    p.add_argument("--batch-size", type=int)
-    p.add_argument("--hyperparams", default="{}", help="JSON dict of SB3 keyword arguments")
-    p.add_argument("--net-arch", type=int, nargs="*", default=[64, 64])
-    p.add_argument("--checkpoint-freq", type=int, default=10_000, help="timesteps between "
-                   "checkpoints")
+    p.add_argument("--checkpoint-freq", type=int, default=10_000)
+    p.add_argument("--eval-freq", type=int, default=10_000,
+                   help="timesteps between validations (0: no EvalCallback)")
+    p.add_argument("--val-episodes", type=int, default=8, help="episodes per validation")
+    p.add_argument("--val-seed", type=int, default=2000, help="first validation seed")
+    p.add_argument("--eval-episodes", type=int, default=10,
+                   help="test episodes at the end (0: no test)")
+    p.add_argument("--eval-seed", type=int, default=1000, help="first test seed")
     p.add_argument("--resume", default=None, metavar="PATH", help="checkpoint (.zip) to resume")
-    p.add_argument("--eval-episodes", type=int, default=10, help="seeds of the final evaluation "
-                   "(0: no evaluation)")
-    p.add_argument("--eval-seed", type=int, default=1000, help="first evaluation seed")
-    p.add_argument("--dummy", action="store_true", help="DummyVecEnv (in process; tests)")
     p.add_argument("--device", default="cpu")
     p.add_argument("--torch-threads", type=int, default=1)
     p.add_argument("--verbose", type=int, default=0)
-    return p.parse_args(argv)
+    a = p.parse_args(argv)
+    if a.dummy:
+        a.vec = "dummy"
+    return a
 
 
-def env_options(a) -> dict:
-    kw = json.loads(a.env_kwargs)
-    if not isinstance(kw, dict):
+def seeds_of(a) -> list:
+    if a.seeds is None:
+        return [a.seed]
+    try:
+        out = [int(s) for s in str(a.seeds).split(",") if s.strip() != ""]
+    except ValueError:
+        raise SystemExit(f"--seeds must be integers separated by commas, got {a.seeds!r}")
+    if not out:
+        raise SystemExit("--seeds is empty")
+    return out
+
+
+def env_options(a, hyper) -> dict:
+    kw = dict(hyper["env_kwargs"])
+    extra = json.loads(a.env_kwargs)
+    if not isinstance(extra, dict):
         raise SystemExit("--env-kwargs must be a JSON object")
-    for key, v in (("nx", a.nx), ("ny", a.ny), ("episode_steps", a.episode_steps)):
+    kw.update(extra)
+    for key, v in (("nx", a.nx), ("ny", a.ny), ("max_episode_steps", a.max_episode_steps),
+                   ("episode_steps", a.episode_steps)):
         if v is not None:
             kw[key] = v
-    if not a.marl:
+    if a.marl:
+        kw.pop("flat", None)
+    else:
         kw["flat"] = True
     return kw
 
 
-def algo_kwargs(a, n_slots) -> dict:
-    kw = {"policy_kwargs": {"net_arch": list(a.net_arch)}}
+def algo_kwargs(a, hyper, n_slots) -> dict:
+    kw = dict(hyper["algo_kwargs"])
+    kw.setdefault("policy_kwargs", {})
     if a.algo == "ppo":
-        kw["n_steps"] = a.n_steps or 256
-        kw["batch_size"] = a.batch_size or 64
-        if (kw["n_steps"] * n_slots) % kw["batch_size"]:
-            kw["batch_size"] = kw["n_steps"] * n_slots  # SB3 wants whole mini-batches
-    else:
-        kw["batch_size"] = a.batch_size or 256
-        kw["learning_starts"] = 500
-        kw["buffer_size"] = 100_000
-    if a.learning_rate is not None:
-        kw["learning_rate"] = a.learning_rate
-    extra = json.loads(a.hyperparams)
-    if "policy_kwargs" in extra:
-        kw["policy_kwargs"].update(extra.pop("policy_kwargs"))
-    kw.update(extra)
+        n_steps = int(kw.get("n_steps", 128))
+        if (n_steps * n_slots) % int(kw.get("batch_size", 64)):
+            kw["batch_size"] = n_steps * n_slots  # SB3 wants whole mini-batches
     return kw
 
 
-def main(argv=None) -> dict:
-    a = parse_args(argv)
+def _jsonable(value):
+    if callable(value):
+        return f"lin_{getattr(value, 'initial', '?')}" if hasattr(value, "initial") \
+            else getattr(value, "__name__", str(value))
+    if isinstance(value, dict):
+        return {k: _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    return value
+
+
+def train_one(a, seed, hyper, kw, out) -> dict:
+    """One training seed into ``out``; returns its record (paths, timesteps, test results)."""
     import torch
 
     torch.set_num_threads(max(1, a.torch_threads))
@@ -115,22 +135,39 @@ def main(argv=None) -> dict:
     from agents import training
 
     cls = {"ppo": PPO, "sac": SAC}[a.algo]
-    out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    kw = env_options(a)
     marl_kwargs = {"reward_mode": a.reward_mode}
     if a.window is not None:
         marl_kwargs["window"] = a.window
-    record = {"argv": list(sys.argv[1:] if argv is None else argv), "env": a.env,
-              "algo": a.algo, "env_kwargs": kw, "marl": a.marl,
-              "marl_kwargs": {**marl_kwargs, "flat": True} if a.marl else {}}
-    (out / "run_config.json").write_text(json.dumps(record, indent=2))
+    if a.marl and "max_episode_steps" in kw and training.is_v1(a.env):
+        marl_kwargs["max_episode_steps"] = kw.pop("max_episode_steps")
+    n_envs = a.n_envs or hyper["n_envs"]
+    timesteps = a.timesteps or hyper["n_timesteps"]
+    record = {"argv": list(sys.argv[1:]), "env": a.env, "algo": a.algo, "seed": seed,
+              "env_kwargs": kw, "marl": a.marl,
+              "marl_kwargs": {**marl_kwargs, "flat": True} if a.marl else {},
+              "n_envs": n_envs, "timesteps": timesteps, "vec": a.vec,
+              "hyperparams": _jsonable({**hyper, "algo_kwargs": hyper["algo_kwargs"]}),
+              "banks": {"train": training.TRAIN_BANK, "validation": training.VALIDATION_BANK,
+                        "test": training.TEST_BANK} if training.is_v1(a.env) else None}
+    (out / "run_config.json").write_text(json.dumps(record, indent=2, default=str))
 
+    train_kw = training.with_bank(a.env, kw, training.TRAIN_BANK)
     segment = "resume" + time.strftime("%Y%m%d-%H%M%S") if a.resume else "run"
-    venv = training.make_vec_env(a.env, kw, a.n_envs, a.seed, a.marl, marl_kwargs,
-                                 subprocess=not a.dummy, monitor_dir=out / "monitor",
-                                 monitor_tag=segment)
-    n_agents = venv.num_envs // a.n_envs  # slots per env copy
+    venv = training.make_vec_env(a.env, train_kw, n_envs, seed, a.marl, marl_kwargs, a.vec,
+                                 out / "monitor", segment)
+    gamma = float(hyper["algo_kwargs"].get("gamma", 0.99))
+    normalize = hyper["normalize"]
+    if a.resume and normalize is not None:
+        stats = Path(a.resume).with_name(Path(a.resume).name.replace(
+            f"{a.algo}_", f"{a.algo}_vecnormalize_").replace(".zip", ".pkl"))
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        venv = VecNormalize.load(str(stats), venv) if stats.exists() else \
+            training.normalized(venv, normalize, gamma)
+    else:
+        venv = training.normalized(venv, normalize, gamma)
+    n_slots = venv.num_envs
     t0 = time.perf_counter()
     if a.resume:
         model = cls.load(a.resume, env=venv, device=a.device, tensorboard_log=str(out / "tb"))
@@ -138,51 +175,117 @@ def main(argv=None) -> dict:
             f"{a.algo}_", f"{a.algo}_replay_buffer_").replace(".zip", ".pkl"))
         if a.algo == "sac" and buffer.exists():
             model.load_replay_buffer(buffer)
-        remaining = max(0, a.timesteps - model.num_timesteps)
+        remaining = max(0, timesteps - model.num_timesteps)
         reset = False
     else:
-        model = cls("MlpPolicy", venv, seed=a.seed, device=a.device, verbose=a.verbose,
-                    tensorboard_log=str(out / "tb"), **algo_kwargs(a, venv.num_envs))
-        remaining = a.timesteps
+        model = cls(hyper["policy"], venv, seed=seed, device=a.device, verbose=a.verbose,
+                    tensorboard_log=str(out / "tb"), **algo_kwargs(a, hyper, n_slots))
+        remaining = timesteps
         reset = True
-    callbacks = CallbackList([
-        CheckpointCallback(max(1, a.checkpoint_freq // venv.num_envs), str(out / "checkpoints"),
-                           name_prefix=a.algo, save_replay_buffer=a.algo == "sac"),
-        training.EpisodeLog(out / "episodes.csv"),
-    ])
+    callbacks = [CheckpointCallback(max(1, a.checkpoint_freq // n_slots), str(out / "checkpoints"),
+                                    name_prefix=a.algo, save_replay_buffer=a.algo == "sac",
+                                    save_vecnormalize=True),
+                 training.EpisodeLog(out / "episodes.csv")]
+    eval_env = None
+    if a.eval_freq > 0 and a.val_episodes > 0:
+        val_kw = training.with_bank(a.env, kw, training.VALIDATION_BANK)
+        n_val = max(1, min(a.val_episodes, 4))
+        eval_env = training.make_vec_env(a.env, val_kw, n_val, a.val_seed, a.marl, marl_kwargs,
+                                         "dummy" if a.vec == "dummy" else "auto")
+        eval_env = training.normalized(eval_env, normalize, gamma, training=False)
+        callbacks.append(training.ValidationCallback(
+            eval_env, a.val_seed, n_eval_episodes=a.val_episodes,
+            eval_freq=max(1, a.eval_freq // n_slots),
+            best_model_save_path=str(out), log_path=str(out), deterministic=True,
+            callback_on_new_best=training.SaveVecNormalize(out / "best_vecnormalize.pkl"),
+            verbose=a.verbose))
     if remaining > 0:
-        model.learn(remaining, callback=callbacks, reset_num_timesteps=reset,
-                    tb_log_name=a.algo, progress_bar=False)
+        model.learn(remaining, callback=CallbackList(callbacks), reset_num_timesteps=reset,
+                    tb_log_name=f"{a.algo}_seed{seed}", progress_bar=False)
     train_seconds = time.perf_counter() - t0
     model_path = out / "model.zip"
     model.save(model_path)
+    norm = model.get_vec_normalize_env()
+    if norm is not None:
+        norm.save(str(out / "vecnormalize.pkl"))
     venv.close()
-    result = {"model": model_path, "timesteps": int(model.num_timesteps),
-              "train_seconds": train_seconds, "out": out}
+    if eval_env is not None:
+        eval_env.close()
+    result = {"seed": seed, "model": model_path, "timesteps": int(model.num_timesteps),
+              "train_seconds": train_seconds, "out": out,
+              "env_steps_per_second": model.num_timesteps / max(train_seconds, 1e-9)}
+    best = out / "best_model.zip"
+    result["best_model"] = best if best.exists() else None
 
     if a.eval_episodes > 0:
         t1 = time.perf_counter()
+        test_kw = training.with_bank(a.env, kw, training.TEST_BANK)
         seeds = range(a.eval_seed, a.eval_seed + a.eval_episodes)
         name = a.algo + (" (marl)" if a.marl else "")
-        policies = {name: ev.sb3_policy(model, name),
+        tested, stats, tested_path = ev.load_run(out)  # the best model if there is one
+        policies = {name: ev.sb3_policy(tested, name, normalizer=stats),
                     "constant": "constant", "random": "random", "feedback": "feedback"}
-        results = ev.compare(policies, a.env, kw, seeds, a.marl, record["marl_kwargs"],
+        results = ev.compare(policies, a.env, test_kw, seeds, a.marl, record["marl_kwargs"],
                              progress=print if a.verbose else None)
-        title = f"{a.env} {a.algo}{' marl' if a.marl else ''} {model.num_timesteps} steps"
+        title = (f"{a.env} {a.algo}{' marl' if a.marl else ''} seed {seed}, "
+                 f"{model.num_timesteps} steps, {tested_path.name}")
         paths = ev.write_report(results, out, title,
                                 meta={**record, "timesteps": int(model.num_timesteps),
-                                      "train_seconds": train_seconds})
-        baselines = {r.policy: r.summary["return"] for r in results}
-        per_step = n_agents if a.marl else 1
-        curve_baselines = baselines if (not a.marl or a.reward_mode == "shared") else {}
-        paths["curve"] = training.plot_learning_curve(out / "episodes.csv",
-                                                      out / "learning_curve.png",
-                                                      curve_baselines, title,
-                                                      agents_per_step=per_step)
-        result.update(results=results, paths=paths, eval_seconds=time.perf_counter() - t1)
+                                      "train_seconds": train_seconds,
+                                      "tested": str(tested_path)})
+        per_step = (n_slots // n_envs) if a.marl else 1
+        curve_baselines = ({r.policy: r.summary["return"] for r in results}
+                           if (not a.marl or a.reward_mode == "shared") else {})
+        paths["curve"] = training.plot_learning_curve(
+            out / "episodes.csv", out / "learning_curve.png", curve_baselines, title,
+            agents_per_step=per_step, validation=training.read_validation(out / "evaluations.npz"))
+        result.update(results=results, paths=paths, eval_seconds=time.perf_counter() - t1,
+                      tested=tested_path)
         print(ev.markdown_table(results))
-    print(f"trained {model.num_timesteps} timesteps in {train_seconds:.0f} s; model {model_path}")
+    else:
+        training.plot_learning_curve(out / "episodes.csv", out / "learning_curve.png",
+                                     validation=training.read_validation(out / "evaluations.npz"))
+    print(f"seed {seed}: {model.num_timesteps} timesteps in {train_seconds:.0f} s "
+          f"({result['env_steps_per_second']:.0f}/s); model {model_path}")
     return result
+
+
+def summary_table(runs) -> str:
+    """One row per seed: the tested model's return and final S (mean [95% CI])."""
+    from agents.evaluation import _fmt, mean_ci
+
+    lines = ["| seed | timesteps | train s | tested | return (mean [95% CI]) | final S |",
+             "|---|---:|---:|---|---|---|"]
+    means = []
+    for r in runs:
+        res = r.get("results")
+        if not res:
+            continue
+        ours = res[0]
+        means.append(ours.summary["return"][0])
+        lines.append(f"| {r['seed']} | {r['timesteps']} | {r['train_seconds']:.0f} | "
+                     f"{Path(r['tested']).name} | {_fmt(ours.summary['return'], 2)} | "
+                     f"{_fmt(ours.summary['final_S'], 3)} |")
+    if len(means) > 1:
+        lines.append(f"\nAcross seeds: mean return {_fmt(mean_ci(means), 2)} "
+                     f"({len(means)} seeds).")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    a = parse_args(argv)
+    from agents import hyperparams as hp
+
+    hyper = hp.load(a.algo, a.env, a.hyperparams_file, json.loads(a.hyperparams))
+    kw = env_options(a, hyper)
+    out = Path(a.out)
+    seeds = seeds_of(a)
+    if a.resume and len(seeds) > 1:
+        raise SystemExit("--resume continues one run: give one --seed")
+    runs = [train_one(a, seed, hyper, dict(kw), out / f"seed{seed}") for seed in seeds]
+    if len(runs) > 1:
+        (out / "seeds.md").write_text(summary_table(runs))
+    return runs[0] if len(runs) == 1 else runs
 
 
 if __name__ == "__main__":

@@ -42,9 +42,7 @@ class EnvSpec:
 
     @classmethod
     def of(cls, env) -> "EnvSpec":
-        from vertex_env.marl import VertexParallelEnv
-
-        if isinstance(env, VertexParallelEnv):
+        if hasattr(env, "possible_agents"):  # a vertex_env.marl parallel env (v0 or v1)
             task = env.task
             lay = env.layout if env.marl_config["flat"] else None
             return cls("marl", env.task_name, (1,), tuple(task.config["zeta_range"]),
@@ -202,23 +200,34 @@ class FeedbackController(Policy):
 
 
 class SB3Policy(Policy):
-    """A trained stable-baselines3 model (``model.predict``, deterministic by default)."""
+    """A trained stable-baselines3 model (``model.predict``, deterministic by default).
+
+    ``normalizer``: the ``VecNormalize`` statistics the model was trained with (saved beside
+    it as ``vecnormalize.pkl``); observations are normalised with them before ``predict``."""
 
     name = "sb3"
 
-    def __init__(self, spec: EnvSpec, model, deterministic: bool = True, name: str | None = None):
+    def __init__(self, spec: EnvSpec, model, deterministic: bool = True, name: str | None = None,
+                 normalizer=None):
         super().__init__(spec)
         self.model = model
         self.deterministic = deterministic
+        self.normalizer = normalizer
         if name is not None:
             self.name = name
 
+    def _normalise(self, observation):
+        return observation if self.normalizer is None else \
+            self.normalizer.normalize_obs(observation)
+
     def act(self, observation):
-        action, _ = self.model.predict(observation, deterministic=self.deterministic)
+        action, _ = self.model.predict(self._normalise(observation),
+                                       deterministic=self.deterministic)
         return np.asarray(action, np.float32)
 
     def act_batch(self, observations):
-        action, _ = self.model.predict(np.stack(observations), deterministic=self.deterministic)
+        action, _ = self.model.predict(self._normalise(np.stack(observations)),
+                                       deterministic=self.deterministic)
         return np.asarray(action, np.float32)
 
 

@@ -3,15 +3,16 @@ the episode return, the final order S and the final defect distance to the targe
 (Markdown, CSV) and a plot.
 
     from agents import compare, markdown_table
-    from agents.evaluation import load_sb3, sb3_policy
+    from agents.evaluation import load_run, sb3_policy
+    model, norm, _ = load_run("runs/ppo/seed0")          # best model + its VecNormalize
     results = compare({"constant": "constant", "feedback": "feedback",
-                       "ppo": sb3_policy(load_sb3("runs/ppo/model.zip"))},
+                       "ppo": sb3_policy(model, normalizer=norm)},
                       "vertex_env/Nematic-v0", env_kwargs=dict(nx=12, ny=12, flat=True),
                       seeds=range(1000, 1010))
     print(markdown_table(results))
 
-    python -m agents.evaluation --env vertex_env/Nematic-v0 --nx 12 --ny 12 --episodes 10 \
-        --model runs/ppo/model.zip --out runs/ppo/eval
+    python -m agents.evaluation --model runs/nematic/seed0 --bank-seed 2 --episodes 10 \
+        --out runs/nematic/seed0/eval      # the best model, normalised as in training
 
 Measures (per episode; the harness reports their mean over the seeds with a Student-t 95%
 interval, ``mean +- t_{0.975, n-1} sd / sqrt(n)``):
@@ -48,15 +49,14 @@ MEASURES = ("return", "final_S", "final_S_direction", "final_distance", "failed"
 
 # ---------------------------------------------------------------------------- envs
 def make_env(env_id, env_kwargs=None, marl=False, marl_kwargs=None):
-    """The env a policy runs on: a Gymnasium env, or with ``marl`` the parallel env."""
-    import gymnasium as gym
+    """The env a policy runs on: a Gymnasium env, or with ``marl`` the parallel env
+    (``vertex_env.envs.factory.make``)."""
+    from vertex_env.envs import factory
 
     env_kwargs = dict(env_kwargs or {})
     if marl:
-        from vertex_env.marl import parallel_env
-
-        return parallel_env(env_id, **env_kwargs, **(marl_kwargs or {}))
-    return gym.make(env_id, **env_kwargs)
+        return factory.make(env_id, "marl", **env_kwargs, **(marl_kwargs or {}))
+    return factory.make(env_id, "single", **env_kwargs)
 
 
 # ---------------------------------------------------------------------------- one episode
@@ -181,9 +181,26 @@ def load_sb3(path, algo=None):
     raise ValueError(f"{path} is not a PPO or SAC model: {errors}")
 
 
-def sb3_policy(model, name="ppo", deterministic=True):
-    """A function ``env -> SB3Policy`` (for ``evaluate`` / ``compare``)."""
-    return lambda env: SB3Policy(EnvSpec.of(env), model, deterministic, name)
+def sb3_policy(model, name="ppo", deterministic=True, normalizer=None):
+    """A function ``env -> SB3Policy`` (for ``evaluate`` / ``compare``); ``normalizer``: the
+    model's ``VecNormalize`` statistics (or None)."""
+    return lambda env: SB3Policy(EnvSpec.of(env), model, deterministic, name, normalizer)
+
+
+def load_run(path, algo=None):
+    """A saved model and the ``VecNormalize`` statistics saved beside it: for ``DIR/model.zip``
+    ``DIR/vecnormalize.pkl``, for ``DIR/best_model.zip`` ``DIR/best_vecnormalize.pkl``; a run
+    folder means its best model (or the final one). Returns (model, normalizer or None, path)."""
+    from agents.training import load_normalizer
+
+    path = Path(path)
+    if path.is_dir():
+        path = path / "best_model.zip" if (path / "best_model.zip").exists() else \
+            path / "model.zip"
+    stem = path.stem
+    stats = path.with_name("best_vecnormalize.pkl" if stem == "best_model" else
+                           "vecnormalize.pkl" if stem == "model" else f"{stem}_vecnormalize.pkl")
+    return load_sb3(path, algo), load_normalizer(stats), path
 
 
 # ---------------------------------------------------------------------------- reports
@@ -291,8 +308,12 @@ def main(argv=None):
     p.add_argument("--first-seed", type=int, default=DEFAULT_SEEDS[0])
     p.add_argument("--baselines", nargs="*", default=list(BASELINES))
     p.add_argument("--model", action="append", default=[], metavar="PATH",
-                   help="a saved SB3 model (zip; repeatable); its run_config.json beside it, if "
-                        "any, gives the env options it was trained with")
+                   help="a saved SB3 model (zip, or a run folder: its best model; repeatable); "
+                        "its run_config.json beside it, if any, gives the task and env options "
+                        "it was trained with, and its vecnormalize.pkl the normalisation")
+    p.add_argument("--bank-seed", type=int, default=None,
+                   help="-v1 ids: the bank of start states (train.py trains on 0, validates on "
+                        "1, tests on 2)")
     p.add_argument("--out", default=None, help="folder for the table, CSV and plot")
     a = p.parse_args(argv)
     env_kwargs = json.loads(a.env_kwargs)
@@ -302,13 +323,18 @@ def main(argv=None):
     policies = {name: name for name in a.baselines}
     marl_kwargs = {}
     for path in a.model:
-        cfg = Path(path).with_name("run_config.json")
+        model, norm, file = load_run(path)
+        cfg = file.with_name("run_config.json")
         if cfg.exists():
             run = json.loads(cfg.read_text())
             env_kwargs = {**run["env_kwargs"], **env_kwargs}
             a.marl = a.marl or run.get("marl", False)
             marl_kwargs = run.get("marl_kwargs", {})
-        policies[Path(path).stem] = sb3_policy(load_sb3(path), Path(path).stem)
+            a.env = run.get("env", a.env)
+        name = f"{file.parent.name}/{file.stem}"
+        policies[name] = sb3_policy(model, name, normalizer=norm)
+    if a.bank_seed is not None:
+        env_kwargs["bank_seed"] = a.bank_seed
     if a.marl:
         marl_kwargs = {"flat": True, **marl_kwargs}
     seeds = range(a.first_seed, a.first_seed + a.episodes)

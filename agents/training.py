@@ -1,80 +1,157 @@
-"""Training machinery behind ``train.py``: vectorised envs (single-agent or parameter-shared
-multi-agent), the episode log, the learning curve, the run folder.
+"""Training machinery behind ``train.py``: the training and evaluation ``VecEnv``s
+(single-agent or parameter-shared multi-agent), normalisation, the validation callback, the
+episode log, the learning curve, the run folder.
 
-A run folder ``DIR`` holds:
+A run folder ``DIR/seed<k>`` (one per training seed) holds:
 
 ==========================  =====================================================================
-``run_config.json``         the command's arguments, the env options, the route
+``run_config.json``         the command's arguments, the hyperparameters, the env options
 ``model.zip``               the final model
-``checkpoints/``            ``{algo}_{steps}_steps.zip`` (and SAC's replay buffer) every
-                            ``--checkpoint-freq`` timesteps
-``tb/``                     TensorBoard logs (``tensorboard --logdir DIR/tb``)
-``monitor/``                SB3 ``Monitor`` / ``VecMonitor`` CSVs (one set per run or resume)
-``episodes.csv``            every training episode: timesteps so far, return, length (appended
-                            across resumes; the learning curve's data)
-``learning_curve.png``      training returns against timesteps, with the baselines' evaluation
-``evaluation.*``            the final evaluation (``agents.evaluation.write_report``)
+``vecnormalize.pkl``        its ``VecNormalize`` statistics (``agents.evaluation`` loads them)
+``best_model.zip``          the model best on the validation seeds (``EvalCallback``), with
+``best_vecnormalize.pkl``   the statistics it was evaluated with
+``evaluations.npz``         the validation returns at every evaluation (``EvalCallback``'s log)
+``checkpoints/``            ``{algo}_{steps}_steps.zip`` (and SAC's replay buffer, and the
+                            ``VecNormalize`` statistics) every ``--checkpoint-freq`` timesteps
+``tb/``                     TensorBoard logs (``tensorboard --logdir DIR``: every seed)
+``monitor/``                SB3 ``VecMonitor`` / ``Monitor`` CSVs
+``episodes.csv``            every training episode: timesteps so far, return, length, S
+``learning_curve.png``      training returns and validation means against timesteps
+``evaluation.*``            the test evaluation (``agents.evaluation.write_report``)
 ==========================  =====================================================================
+
+Start states are kept apart for the -v1 tasks: training draws from bank 0 (``bank_seed=0``),
+validation from bank 1, the test evaluation from bank 2, so no validation or test episode starts
+from a tissue seen in training.
 """
 from __future__ import annotations
 
 import csv
 import functools
 import math
+import pickle
 from pathlib import Path
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+from stable_baselines3.common.vec_env import (DummyVecEnv, SubprocVecEnv, VecMonitor,
+                                              VecNormalize)
+
+from vertex_env.envs import factory
+
+TRAIN_BANK, VALIDATION_BANK, TEST_BANK = 0, 1, 2
+
+
+def is_v1(env_id) -> bool:
+    return factory.task_id(env_id).endswith("-v1")
+
+
+def with_bank(env_id, env_kwargs, bank_seed):
+    """``env_kwargs`` with the start-state bank of a role (-v1 ids only)."""
+    kw = dict(env_kwargs)
+    if is_v1(env_id):
+        kw["bank_seed"] = bank_seed
+    return kw
 
 
 # ---------------------------------------------------------------------------- envs
-def _single_env(env_id, env_kwargs, monitor_file):
-    import gymnasium as gym
-
-    import vertex_env  # noqa: F401  (registers the ids in a fresh subprocess)
-
-    env = gym.make(env_id, **env_kwargs)
-    info_keywords = ("S",)
-    return Monitor(env, monitor_file, info_keywords=info_keywords)
-
-
 def _joint_env(env_id, env_kwargs, marl_kwargs):
-    from vertex_env.marl import VertexParallelEnv
     from vertex_env.marl.sb3 import JointEnv
 
-    return JointEnv(VertexParallelEnv(env_id, **env_kwargs, **{**marl_kwargs, "flat": True}))
+    return JointEnv(factory.make(env_id, "marl", **env_kwargs, **{**marl_kwargs, "flat": True}))
 
 
 def make_vec_env(env_id, env_kwargs, n_envs=1, seed=0, marl=False, marl_kwargs=None,
-                 subprocess=True, monitor_dir=None, monitor_tag="run"):
-    """The training ``VecEnv``: ``n_envs`` copies of the task, in subprocesses
-    (``SubprocVecEnv``) or in process (``DummyVecEnv``), monitored.
+                 vec="auto", monitor_dir=None, monitor_tag="run"):
+    """The ``VecEnv`` of ``n_envs`` copies of the task, monitored (``VecMonitor``).
 
-    Single-agent: one slot per copy, each wrapped in ``Monitor``. Multi-agent (``marl``): the
-    copies are ``vertex_env.marl`` parallel envs, one slot per agent (``AgentVecEnv``), one
-    policy shared by every agent, monitored per slot with ``VecMonitor``.
+    Single-agent: for the -v1 ids one native vector env (``vec="auto"`` or ``"native"``;
+    ``envs.sb3.SB3VecEnv``), else ``SubprocVecEnv`` (``"subproc"``) or ``DummyVecEnv``
+    (``"dummy"``) of ``Monitor``-ed envs. Multi-agent (``marl``): ``n_envs`` copies of the
+    parallel env, one slot per agent (``AgentVecEnv``), one policy for every agent.
     """
-    cls = SubprocVecEnv if subprocess and n_envs > 1 else DummyVecEnv
     mdir = None if monitor_dir is None else Path(monitor_dir)
     if mdir is not None:
         mdir.mkdir(parents=True, exist_ok=True)
+    if vec == "auto":
+        vec = "native" if (is_v1(env_id) and not marl) else "subproc"
+    if vec not in ("native", "subproc", "dummy"):
+        raise ValueError(f"vec must be auto, native, subproc or dummy, got {vec!r}")
     if marl:
         from vertex_env.marl.sb3 import AgentVecEnv
 
+        cls = SubprocVecEnv if vec == "subproc" and n_envs > 1 else DummyVecEnv
         fns = [functools.partial(_joint_env, env_id, env_kwargs, marl_kwargs or {})
                for _ in range(n_envs)]
         venv = AgentVecEnv(cls(fns))
-        venv = VecMonitor(venv, None if mdir is None else str(mdir / f"{monitor_tag}_agents"),
+        venv.seed(seed)
+        return VecMonitor(venv, None if mdir is None else str(mdir / f"{monitor_tag}_agents"),
                           info_keywords=("S",))
-    else:
-        fns = [functools.partial(_single_env, env_id, env_kwargs,
-                                 None if mdir is None else str(mdir / f"{monitor_tag}_env{k}"))
-               for k in range(n_envs)]
-        venv = cls(fns)
-    venv.seed(seed)
-    return venv
+    if vec == "native":
+        if not factory.has_native_vector(env_id):
+            raise ValueError(f"{env_id} has no native vector env (the -v1 ids have one)")
+        venv = factory.make(env_id, "sb3", n_envs, seed=seed, **env_kwargs)
+        return VecMonitor(venv, None if mdir is None else str(mdir / f"{monitor_tag}_native"),
+                          info_keywords=("S",))
+    venv = factory.make(env_id, "sb3", n_envs, seed=seed, subprocess=vec == "subproc",
+                        monitor_dir=None if mdir is None else mdir / monitor_tag, **env_kwargs)
+    return venv  # each env is in Monitor already
+
+
+def normalized(venv, normalize, gamma, training=True):
+    """``venv`` in ``VecNormalize`` (``normalize``: its keyword arguments, or None: as is)."""
+    if normalize is None:
+        return venv
+    kw = {"gamma": gamma, **normalize}
+    out = VecNormalize(venv, **kw)
+    if not training:
+        out.training = False
+        out.norm_reward = False
+    return out
+
+
+def load_normalizer(path):
+    """The ``VecNormalize`` statistics saved beside a model (no env attached), frozen; or None
+    if there is no such file."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    with open(path, "rb") as f:
+        norm = pickle.load(f)
+    norm.training = False
+    norm.norm_reward = False
+    return norm
+
+
+# ---------------------------------------------------------------------------- callbacks
+class SaveVecNormalize(BaseCallback):
+    """Saves the training env's ``VecNormalize`` statistics to ``path`` (used when the
+    ``EvalCallback`` finds a new best model, and beside every checkpoint)."""
+
+    def __init__(self, path):
+        super().__init__()
+        self.path = Path(path)
+
+    def _on_step(self) -> bool:
+        norm = self.model.get_vec_normalize_env()
+        if norm is not None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            norm.save(str(self.path))
+        return True
+
+
+class ValidationCallback(EvalCallback):
+    """``EvalCallback`` that re-seeds its env before every evaluation, so every evaluation
+    plays the same validation episodes (the best model is chosen on one fixed set)."""
+
+    def __init__(self, eval_env, validation_seed, **kwargs):
+        super().__init__(eval_env, **kwargs)
+        self.validation_seed = int(validation_seed)
+
+    def _on_step(self) -> bool:
+        if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+            self.eval_env.seed(self.validation_seed)
+        return super()._on_step()
 
 
 # ---------------------------------------------------------------------------- episode log
@@ -116,8 +193,18 @@ def read_episodes(path):
     return t, ret
 
 
+def read_validation(path):
+    """(timesteps, mean return, std) of an ``EvalCallback`` log (``evaluations.npz``)."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    data = np.load(path)
+    results = np.asarray(data["results"], float)
+    return data["timesteps"], results.mean(axis=1), results.std(axis=1)
+
+
 def plot_learning_curve(episodes_csv, path, baselines=None, title=None, window=None,
-                        agents_per_step=1):
+                        agents_per_step=1, validation=None):
     """Training episode returns against timesteps (points and a running mean over ``window``
     episodes, default 1/40 of them and at least 20), with a band per baseline (its evaluation
     mean and 95% interval). ``agents_per_step``: timesteps per env step
@@ -139,6 +226,10 @@ def plot_learning_curve(episodes_csv, path, baselines=None, title=None, window=N
         k = max(1, min(window or max(20, len(ret) // 40), len(ret)))
         run = np.convolve(ret, np.ones(k) / k, mode="valid")
         ax.plot(x[k - 1:], run, color="#1f4e79", lw=2, label=f"running mean ({k})")
+    if validation is not None and len(validation[0]):
+        vt, vm, vs = validation
+        ax.errorbar(np.asarray(vt) / agents_per_step, vm, yerr=vs, fmt="o-", ms=3, lw=1,
+                    color="#ff7f0e", capsize=2, label="validation (mean, sd)")
     colours = ["#d62728", "#7f7f7f", "#2ca02c", "#9467bd", "#ff7f0e"]
     for (name, (m, lo, hi)), c in zip((baselines or {}).items(), colours):
         if not math.isfinite(m):

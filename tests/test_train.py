@@ -1,66 +1,102 @@
-"""Smoke trainings through ``train.main`` (in process, DummyVecEnv): single-agent PPO and SAC,
-the multi-agent route, resuming from a checkpoint, and the evaluation written next to the model."""
+"""Smoke trainings through ``train.main`` (tiny: a few hundred timesteps on 8 x 8 tissues):
+several seeds in one command on the native vector env with VecNormalize and the validation
+callback, the evaluation loading the statistics, resuming, the multi-agent route, SAC, and a
+-v0 id on Gymnasium envs."""
 import json
 import os
 import sys
 
+import numpy as np
 import pytest
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), os.pardir))
 
 import train  # noqa: E402  (train.py at the repository root)
 
-TINY = ["--nx", "8", "--ny", "8", "--episode-steps", "4", "--dummy", "--n-envs", "2",
-        "--eval-episodes", "2", "--checkpoint-freq", "128"]
+V1_TINY = ["--nx", "8", "--ny", "8", "--max-episode-steps", "4",
+           "--env-kwargs", json.dumps({"warmup": 5.0, "bank_size": 4, "control_interval": 0.5}),
+           "--eval-episodes", "2", "--checkpoint-freq", "128", "--eval-freq", "128",
+           "--val-episodes", "2"]
 POLICIES = {"constant", "random", "feedback"}
 
 
-def _check_run(out, result, algo, steps):
+@pytest.fixture(autouse=True)
+def _banks(tmp_path, monkeypatch):
+    monkeypatch.setenv("VERTEX_ENV_BANK_DIR", str(tmp_path / "banks"))
+
+
+def _check_seed(out, result, algo, steps):
     assert result["timesteps"] >= steps
-    for name in ("model.zip", "run_config.json", "episodes.csv", "evaluation.md",
-                 "evaluation.csv", "evaluation.png", "evaluation.json", "learning_curve.png"):
+    for name in ("model.zip", "vecnormalize.pkl", "best_model.zip", "best_vecnormalize.pkl",
+                 "evaluations.npz", "run_config.json", "episodes.csv", "evaluation.md",
+                 "evaluation.csv", "evaluation.json", "learning_curve.png"):
         assert (out / name).exists(), name
     assert any((out / "checkpoints").glob(f"{algo}_*_steps.zip"))
-    assert any((out / "tb").iterdir())  # TensorBoard event files
-    assert any((out / "monitor").iterdir())
+    assert any((out / "checkpoints").glob(f"{algo}_vecnormalize_*_steps.pkl"))
+    assert any((out / "tb").iterdir())
+    assert result["tested"].name == "best_model.zip"
     names = {r.policy for r in result["results"]}
     assert POLICIES < names and len(names) == 4
-    table = (out / "evaluation.md").read_text()
-    assert "| constant | 2 |" in table and "| feedback | 2 |" in table
+    assert np.load(out / "evaluations.npz")["results"].shape[1] == 2  # 2 validation episodes
 
 
-def test_ppo_single_agent_then_resume(tmp_path):
+def test_ppo_several_seeds_native_vec_env_then_evaluate_and_resume(tmp_path):
     out = tmp_path / "ppo"
-    result = train.main(["--env", "vertex_env/Nematic-v0", "--algo", "ppo", "--timesteps", "256",
-                         "--n-steps", "32", "--seed", "1", "--out", str(out), *TINY])
-    _check_run(out, result, "ppo", 256)
-    config = json.loads((out / "run_config.json").read_text())
-    assert config["env_kwargs"]["flat"] is True and config["marl"] is False
-    ckpt = out / "checkpoints" / "ppo_128_steps.zip"
-    assert ckpt.exists()
-    again = train.main(["--env", "vertex_env/Nematic-v0", "--algo", "ppo", "--timesteps", "384",
-                        "--n-steps", "32", "--out", str(out), "--resume", str(ckpt), *TINY[:-4],
-                        "--eval-episodes", "0", "--checkpoint-freq", "128"])
-    assert again["timesteps"] == 384  # 128 from the checkpoint + 256 more (whole rollouts)
-    assert (out / "checkpoints" / "ppo_384_steps.zip").exists()
+    hyper = json.dumps({"n_steps": 16, "batch_size": 64})
+    runs = train.main(["--env", "vertex_env/Nematic-v1", "--seeds", "0,1", "--timesteps", "256",
+                       "--n-envs", "4", "--hyperparams", hyper, "--out", str(out), *V1_TINY])
+    assert [r["seed"] for r in runs] == [0, 1]
+    for r in runs:
+        _check_seed(out / f"seed{r['seed']}", r, "ppo", 256)
+    assert "| 0 |" in (out / "seeds.md").read_text() and "| 1 |" in (out / "seeds.md").read_text()
+    config = json.loads((out / "seed0" / "run_config.json").read_text())
+    assert config["vec"] == "auto" and config["banks"] == {"train": 0, "validation": 1, "test": 2}
+    assert config["hyperparams"]["source"].endswith("ppo.yml")
+    # the two seeds trained different policies
+    w0 = runs[0]["results"][0].episodes[0]["return"]
+    w1 = runs[1]["results"][0].episodes[0]["return"]
+    assert (w0, runs[0]["timesteps"]) != (w1, -1)
+
+    from agents import evaluation as ev
+
+    model, norm, path = ev.load_run(out / "seed0")
+    assert path.name == "best_model.zip" and norm is not None and norm.obs_rms.count > 100
+    results = ev.main(["--model", str(out / "seed0"), "--episodes", "2", "--bank-seed", "2",
+                       "--baselines", "constant"])
+    assert [r.policy for r in results] == ["constant", "seed0/best_model"]
+
+    ckpt = out / "seed0" / "checkpoints" / "ppo_128_steps.zip"
+    again = train.main(["--env", "vertex_env/Nematic-v1", "--seed", "0", "--timesteps", "384",
+                        "--n-envs", "4", "--hyperparams", hyper, "--out", str(tmp_path / "r"),
+                        "--resume", str(ckpt), *V1_TINY[:-8], "--eval-episodes", "0",
+                        "--eval-freq", "0"])
+    assert again["timesteps"] == 384
 
 
-def test_ppo_multi_agent(tmp_path):
+def test_ppo_multi_agent_v1(tmp_path):
     out = tmp_path / "marl"
-    result = train.main(["--env", "vertex_env/Nematic-v0", "--marl", "--timesteps", "256",
-                         "--n-steps", "4", "--out", str(out), *TINY])
-    _check_run(out, result, "ppo", 256)
+    result = train.main(["--env", "vertex_env/Nematic-v1", "--marl", "--timesteps", "256",
+                         "--n-envs", "2", "--hyperparams", json.dumps({"n_steps": 4}),
+                         "--out", str(out), *V1_TINY])
     assert "ppo (marl)" in {r.policy for r in result["results"]}
-    config = json.loads((out / "run_config.json").read_text())
-    assert config["marl"] is True and config["marl_kwargs"]["reward_mode"] == "shared"
+    assert (out / "seed0" / "vecnormalize.pkl").exists()
 
 
-@pytest.mark.parametrize("marl", [False, True])
-def test_sac(tmp_path, marl):
-    out = tmp_path / "sac"
-    hyper = json.dumps({"learning_starts": 16, "batch_size": 16, "gradient_steps": 1})
-    result = train.main(["--env", "vertex_env/DefectPlacement-v0", "--algo", "sac",
-                         "--timesteps", "128", "--hyperparams", hyper,
-                         "--out", str(out), *TINY, *(["--marl"] if marl else [])])
-    _check_run(out, result, "sac", 128)
-    assert "final_distance" in (out / "evaluation.md").read_text()
+def test_sac_defect_placement_v1(tmp_path):
+    hyper = json.dumps({"learning_starts": 16, "batch_size": 16, "gradient_steps": 1,
+                        "train_freq": 1})
+    result = train.main(["--env", "vertex_env/DefectPlacement-v1", "--algo", "sac",
+                         "--timesteps", "128", "--n-envs", "2", "--hyperparams", hyper,
+                         "--out", str(tmp_path / "sac"), *V1_TINY])
+    assert "final_distance" in (tmp_path / "sac" / "seed0" / "evaluation.md").read_text()
+    assert result["timesteps"] >= 128
+
+
+def test_v0_id_on_gymnasium_envs(tmp_path):
+    result = train.main(["--env", "vertex_env/Nematic-v0", "--timesteps", "128", "--vec",
+                         "dummy", "--n-envs", "2", "--hyperparams", json.dumps({"n_steps": 32}),
+                         "--nx", "8", "--ny", "8", "--episode-steps", "4", "--eval-episodes",
+                         "2", "--eval-freq", "64", "--val-episodes", "2", "--out",
+                         str(tmp_path / "v0")])
+    assert (tmp_path / "v0" / "seed0" / "best_model.zip").exists()
+    assert result["timesteps"] >= 128

@@ -1,0 +1,73 @@
+# PPO hyperparameters per task, in the format of rl-baselines3-zoo's hyperparams/*.yml: one
+# entry per Gymnasium id (``default`` for the others); ``n_envs`` env copies (for the -v1 ids:
+# replicas of one native vector env), ``n_timesteps``, ``policy``, ``normalize`` (VecNormalize:
+# true, or "dict(norm_obs=True, norm_reward=False)"), ``env_kwargs`` (options of the env) and
+# every other key a keyword argument of the SB3 class (``policy_kwargs`` and schedules such as
+# ``lin_3e-4`` as in the zoo). ``train.py --hyperparams '{...}'`` overrides single keys.
+# Not tuned: starting points that train in minutes on two cores (see docs/training.md).
+
+default:
+  n_envs: 8
+  n_timesteps: !!float 1e5
+  policy: 'MlpPolicy'
+  normalize: true
+  n_steps: 128
+  batch_size: 256
+  gamma: 0.98
+  gae_lambda: 0.95
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  policy_kwargs: "dict(net_arch=[64, 64])"
+  env_kwargs:
+    flat: true
+
+vertex_env/Nematic-v1:
+  n_envs: 16
+  n_timesteps: !!float 2e5
+  policy: 'MlpPolicy'
+  normalize: true
+  n_steps: 64
+  batch_size: 256
+  gamma: 0.98
+  gae_lambda: 0.95
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  use_sde: true
+  sde_sample_freq: 16
+  policy_kwargs: "dict(log_std_init=-2.0, net_arch=[64, 64])"
+  env_kwargs:
+    flat: true
+
+vertex_env/NematicDirected-v1:
+  n_envs: 16
+  n_timesteps: !!float 2e5
+  policy: 'MlpPolicy'
+  normalize: true
+  n_steps: 64
+  batch_size: 256
+  gamma: 0.98
+  gae_lambda: 0.95
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  use_sde: true
+  sde_sample_freq: 16
+  policy_kwargs: "dict(log_std_init=-2.0, net_arch=[64, 64])"
+  env_kwargs:
+    flat: true
+
+vertex_env/DefectPlacement-v1:
+  n_envs: 8
+  n_timesteps: !!float 2e5
+  policy: 'MlpPolicy'
+  normalize: true
+  n_steps: 128
+  batch_size: 256
+  gamma: 0.99
+  gae_lambda: 0.95
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  use_sde: true
+  sde_sample_freq: 16
+  policy_kwargs: "dict(log_std_init=-2.0, net_arch=[128, 128])"
+  env_kwargs:
+    flat: true
