@@ -272,6 +272,14 @@ class StepEngine:
         rewards += t[:, 3]
         return rewards, self.failed.copy()
 
+    def defect_table(self, i):
+        """Replica i's defects of the last measurement (``observables.DEFECT_DTYPE``), or None
+        when no finder runs."""
+        if getattr(self, "finder", None) is not None:
+            return self.finder.table(i)
+        found = getattr(self, "defects", None)
+        return None if found is None else found[i]
+
     # ================================================================== infos
     def info_columns(self) -> dict:
         """The info of every replica as columns: {key: (B,) array} (``reward_terms``: a dict of

@@ -331,7 +331,8 @@ def measure_batch(tissues, geoms, active, cfg_i, cfg_f, obs, out, prev, terms, r
                   region_acc, cell_region, bins, psi, q2):
     """``measure_list`` in parallel over replicas (one replica per thread)."""
     n = np.int64(len(tissues))
-    for b in prange(n):
+    for i in prange(n):
+        b = np.int64(i)
         if active[b] == 0:
             continue
         measure(tissues[b], geoms[b], active[b], cfg_i, cfg_f[b], obs[b], out[b], prev[b],

@@ -237,7 +237,7 @@ class VertexVectorEnv(VectorEnv):
                                                                240, 1440))
             self._renderers = [TissueRenderer(s.tissue.box, self.config["zeta_range"], width)
                                for s in self.engine.sims]
-        defects = getattr(self.engine, "defects", [None] * self.num_envs)
+        defects = [self.engine.defect_table(i) for i in range(self.num_envs)]
         targets = [None if p is None else p.get("target") for p in self.engine.params]
         return tuple(r.frame(s, d, t) for r, s, d, t in
                      zip(self._renderers, self.engine.sims, defects, targets))

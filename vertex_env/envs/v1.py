@@ -280,7 +280,7 @@ class VertexEnvV1(gym.Env):
     @property
     def last_defects(self):
         """The defects of the last measurement (the finder's table), or None if not found."""
-        return self.engine.defects[0] if hasattr(self.engine, "defects") else None
+        return self.engine.defect_table(0)
 
     @property
     def episode_parameters(self) -> dict:
@@ -751,6 +751,7 @@ class DefectPlacementEnvV1(VertexEnvV1):
         "target_kind": lambda n, v: check_choice(n, v, ("any", "vortex", "aster")),
         "target_sigma": lambda n, v: check_float(n, v, 0.0, 1e3, lo_open=True),
         "success_radius": lambda n, v: check_float(n, v, 0.0, 1e3, lo_open=True),
+        "finder_radius": lambda n, v: check_float(n, v, 0.0, 1e3, lo_open=True),
     }
     task_reset_keys = ("target",)
     task_code = M.TASK_PLACEMENT
@@ -764,6 +765,7 @@ class DefectPlacementEnvV1(VertexEnvV1):
         cfg["target_kind"] = "any"
         cfg["target_sigma"] = 2.0
         cfg["success_radius"] = 2.0
+        cfg["finder_radius"] = 4.0
         cfg["reward_weights"] = {"placement": 1.0, "stray": 0.02, "activity": 0.0}
         return cfg
 
@@ -800,42 +802,45 @@ class DefectPlacementEnvV1(VertexEnvV1):
 
     @classmethod
     def task_measure(cls, engine, replicas, stepped):
-        if not hasattr(engine, "target_distance"):
-            engine.target_distance = np.full(engine.num, math.inf)
-            engine.defect_count = np.zeros(engine.num, np.int64)
-        replicas = engine._index[replicas]
-        targets = [None if p is None else p["target"] for p in engine.params]
-        dists = find_defects_into(engine, replicas, targets)
-        kind = engine.cfg["target_kind"]
-        code = {"vortex": 1, "aster": 2}.get(kind)
-        sigma = engine.cfg["target_sigma"]
-        for i, dist in zip(replicas, dists):
-            found = engine.defects[i]
-            ok = found["charge"] == 1.0
-            if code is not None:
-                ok &= found["kind"] == code
-            d = float(dist[ok].min()) if ok.any() else math.inf
-            engine.target_distance[i] = d
-            engine.defect_count[i] = len(found)
-            if stepped:
-                placement = 0.0 if not math.isfinite(d) else math.exp(-d * d / (2 * sigma * sigma))
-                engine.terms[i, 0] = engine.cfg_f[i, M.CF_W0] * placement + 0.0
+        from . import finder as F
+
+        if getattr(engine, "finder", None) is None:
+            t = engine.sims[0].tissue
+            engine.finder = F.FinderScratch(engine.num, len(t.pos), len(t.cell_he))
+        active = np.zeros(engine.num, np.int64)
+        active[replicas] = M.MEASURE_AFTER_STEP if stepped else M.MEASURE_AT_RESET
+        tissues, geoms = engine._typed_lists()
+        fs = engine.finder
+        targets = np.ascontiguousarray(engine.cfg_f[:, [M.CF_TX, M.CF_TY]])
+        weights = np.ascontiguousarray(engine.cfg_f[:, M.CF_W0])
+        kind = {"any": 0, "vortex": 1, "aster": 2}[engine.cfg["target_kind"]]
+        lay = engine.layout
+        kernel = F.placement_batch if (engine.num > 1 and stepped) else F.placement_list
+        kernel(tissues, geoms, active, targets, float(engine.cfg["finder_radius"]), kind,
+               float(engine.cfg["target_sigma"]), weights, True, True,
+               lay["defects"][0].start, lay["defect_mask"][0].start, engine.obs, engine.terms,
+               fs.found, fs.scratch_i, fs.scratch_f, fs.q2, fs.x, fs.y, fs.align, fs.core)
+        if fs.found[replicas, 2].any():
+            import warnings
+
+            warnings.warn("DefectPlacement-v1: a distance-3 ring had more than "
+                          f"{F.RING_CAPACITY} cells; no defect reported this step", RuntimeWarning)
 
     @classmethod
     def task_info_columns(cls, engine) -> dict:
-        d = engine.target_distance.copy()
+        d = engine.finder.found[:, 0].copy()
         return {"target": np.array([p["target"] for p in engine.params], float),
                 "target_distance": d,
                 "is_success": d <= engine.cfg["success_radius"],
-                "defect_count": engine.defect_count.copy(),
+                "defect_count": engine.finder.found[:, 1].astype(np.int64),
                 "charge_at_target": engine.scratch.out[:, M.OUT_CHARGE_NEAR_TARGET].copy()}
 
     @classmethod
     def task_info(cls, engine, i, out) -> dict:
-        d = float(engine.target_distance[i])
+        d = float(engine.finder.found[i, 0])
         return {"target": np.array(engine.params[i]["target"], float), "target_distance": d,
                 "is_success": bool(d <= engine.cfg["success_radius"]),
-                "defect_count": int(engine.defect_count[i]),
+                "defect_count": int(engine.finder.found[i, 1]),
                 "charge_at_target": out[M.OUT_CHARGE_NEAR_TARGET]}
 
     def render_target(self):

@@ -1,0 +1,68 @@
+"""The windowed defect finder of DefectPlacement-v1 against the whole-tissue finder of
+``observables``: identical on the whole box, and near the target on warmed-up tissues."""
+import numpy as np
+import pytest
+
+import vertex_env as ve
+from vertex_env import observables as obs_
+from vertex_env.envs.finder import find_near
+
+
+@pytest.fixture(scope="module")
+def tissues():
+    out = []
+    for seed in range(3):
+        sim = ve.Simulation(ve.Scene(nx=16, ny=16, dt=0.05, seed=seed))
+        sim.run(60.0)
+        out.append(sim)
+    return out
+
+
+def _by_core(table):
+    return {int(r["core_vertex"]): r for r in table}
+
+
+def test_the_whole_box_gives_the_paper_finder(tissues):
+    for sim in tissues:
+        ref = obs_.defect_table(sim)
+        mine = find_near(sim, (0.0, 0.0), 1e3)
+        assert len(ref) == len(mine) > 0
+        a, b = _by_core(ref), _by_core(mine)
+        assert a.keys() == b.keys()
+        for core in a:
+            assert a[core]["charge"] == b[core]["charge"] and a[core]["kind"] == b[core]["kind"]
+            np.testing.assert_allclose([b[core]["x"], b[core]["y"], b[core]["alignment"]],
+                                       [a[core]["x"], a[core]["y"], a[core]["alignment"]],
+                                       atol=1e-9)
+
+
+def _offset_of_nearest_plus_one(sim, p, radius):
+    box = sim.tissue.box
+    mine = find_near(sim, np.array([p["x"], p["y"]]) + 0.5, radius)
+    d = np.stack([mine["x"], mine["y"]], axis=1) - [p["x"], p["y"]]
+    d -= box * np.round(d / box)
+    d = np.hypot(d[:, 0], d[:, 1])[mine["charge"] == 1.0]
+    return d.min() if len(d) else np.inf
+
+
+def test_near_the_target_the_window_agrees(tissues):
+    # every +1 defect of the paper's finder, with the target 0.7 from it: a window of radius 6
+    # finds it exactly; the env's default 4 finds it within half a cell (measured: 7 of these 8
+    # exactly, one 0.32 away, its group cut by the window)
+    offsets4, offsets6 = [], []
+    for sim in tissues:
+        ref = obs_.defect_table(sim)
+        for p in ref[ref["charge"] == 1.0]:
+            offsets4.append(_offset_of_nearest_plus_one(sim, p, 4.0))
+            offsets6.append(_offset_of_nearest_plus_one(sim, p, 6.0))
+    assert len(offsets6) >= 5
+    assert max(offsets6) < 1e-9
+    assert max(offsets4) < 0.5 and np.mean(np.array(offsets4) < 1e-9) >= 0.75
+
+
+def test_the_finder_keeps_no_state(tissues):
+    sim = tissues[0]
+    first = find_near(sim, (3.0, 4.0), 4.0)
+    find_near(sim, (9.0, 1.0), 6.0)
+    again = find_near(sim, (3.0, 4.0), 4.0)
+    np.testing.assert_array_equal(first, again)
