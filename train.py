@@ -252,7 +252,7 @@ def train_one(a, seed, hyper, kw, out) -> dict:
 
 def summary_table(runs) -> str:
     """One row per seed: the tested model's return and final S (mean [95% CI])."""
-    from agents.evaluation import _fmt, mean_ci
+    from agents.evaluation import fmt_ci, mean_ci
 
     lines = ["| seed | timesteps | train s | tested | return (mean [95% CI]) | final S |",
              "|---|---:|---:|---|---|---|"]
@@ -264,10 +264,10 @@ def summary_table(runs) -> str:
         ours = res[0]
         means.append(ours.summary["return"][0])
         lines.append(f"| {r['seed']} | {r['timesteps']} | {r['train_seconds']:.0f} | "
-                     f"{Path(r['tested']).name} | {_fmt(ours.summary['return'], 2)} | "
-                     f"{_fmt(ours.summary['final_S'], 3)} |")
+                     f"{Path(r['tested']).name} | {fmt_ci(ours.summary['return'], 2)} | "
+                     f"{fmt_ci(ours.summary['final_S'], 3)} |")
     if len(means) > 1:
-        lines.append(f"\nAcross seeds: mean return {_fmt(mean_ci(means), 2)} "
+        lines.append(f"\nAcross seeds: mean return {fmt_ci(mean_ci(means), 2)} "
                      f"({len(means)} seeds).")
     return "\n".join(lines) + "\n"
 

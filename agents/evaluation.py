@@ -204,7 +204,8 @@ def load_run(path, algo=None):
 
 
 # ---------------------------------------------------------------------------- reports
-def _fmt(ci, digits):
+def fmt_ci(ci, digits):
+    """``mean [lo, hi]`` of a ``mean_ci`` triple (``-`` when undefined)."""
     m, lo, hi = ci
     if not math.isfinite(m):
         return "-"
@@ -228,7 +229,7 @@ def markdown_table(results) -> str:
     head = "| policy | episodes | " + " | ".join(f"{c} (mean [95% CI])" for c in cols) + " |"
     lines = [head, "|" + "---|" * (len(cols) + 2)]
     for r in results:
-        cells = [_fmt(r.summary[c], 2 if c == "return" else 3) for c in cols]
+        cells = [fmt_ci(r.summary[c], 2 if c == "return" else 3) for c in cols]
         lines.append(f"| {r.policy} | {len(r.episodes)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

@@ -227,9 +227,28 @@ def _counts(text):
     return values
 
 
+def cmd_bench_envs(args) -> int:
+    """``vertex-env bench --envs``: the environment tables (``vertex_env.envs.bench``)."""
+    from .envs import bench as envs_bench
+
+    print("vertex-env bench --envs: single envs on one core (CPU clock, median of "
+          f"{args.repeats}), then the native vector env (wall clock)", file=sys.stderr, flush=True)
+    say = lambda r: print(f"  {r}", file=sys.stderr, flush=True)  # noqa: E731
+    rows = envs_bench.bench_single(repeats=args.repeats, progress=say)
+    print(envs_bench.format_single(rows))
+    if args.vector:
+        vrows = envs_bench.bench_vector(envs=args.vector, nx=args.batch_size,
+                                        threads=max(args.threads or [2]), repeats=args.repeats,
+                                        progress=say)
+        print(envs_bench.format_vector(vrows))
+    return 0
+
+
 def cmd_bench(args) -> int:
     from . import bench
 
+    if args.envs:
+        return cmd_bench_envs(args)
     scenes = [s.strip() for s in args.scenes.split(",") if s.strip()]
     unknown = [s for s in scenes if s not in bench.SCENES]
     if unknown:
@@ -364,6 +383,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="env counts for the vector-env table (default 1,8,64; '' for none)")
     bench.add_argument("--interval", type=float, default=1.0,
                        help="simulated time per env step in the batch table (default 1.0)")
+    bench.add_argument("--envs", action="store_true",
+                       help="the environment tables instead: v0 against v1 on one core (16x16, "
+                            "32x32, DefectPlacement 24x24), the native vector env at --vector "
+                            "replicas on max(--threads) threads")
     bench.set_defaults(func=cmd_bench)
 
     from .accuracy.command import DESCRIPTION, HELP, add_arguments, cmd_accuracy

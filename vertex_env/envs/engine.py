@@ -103,7 +103,7 @@ class StepEngine:
             self.cfg_f[:, M.CF_W0 + k] = weights[name]
         self.last_actions = np.zeros((self.num,) + tuple(self.action_shape), np.float64)
         self._all = np.ones(self.num, np.int64)
-        self._index = np.arange(self.num)
+        self.index = np.arange(self.num)  # replica numbers (index with a slice or a mask)
 
     # ================================================================== start states
     @property
@@ -251,7 +251,7 @@ class StepEngine:
         """Rewards and terminations after ``measure``, for the replicas ``stepped`` (a slice or
         an index array). Returns (rewards (B,), terminated (B,))."""
         self.step_count[stepped] += 1
-        for i in self._index[stepped]:
+        for i in self.index[stepped]:
             total = self.sims[i].t1_count
             self.t1_step[i] = total - self.t1_last[i]
             self.t1_last[i] = total
@@ -334,6 +334,15 @@ class StepEngine:
         self.geoms = [None if s is None else s.geometry() for s in self.sims]
 
     # ================================================================== batches
+    def forget_batch(self):
+        """Build the ``SimulationBatch`` again at the next advance (it keeps a failed replica
+        out until then)."""
+        self._batch = None
+
+    def typed_lists(self):
+        """(tissues, geometries) of the replicas as numba typed lists (for batch kernels)."""
+        return self._typed_lists()
+
     def _typed_lists(self):
         if self._lists is None:
             from numba.typed import List

@@ -181,7 +181,7 @@ class VertexVectorEnv(VectorEnv):
         eng.apply_actions(a)
         failures = eng.advance()
         if any(resetting[i] for i in failures):
-            eng._batch = None  # a replica about to be reset failed on the way: rebuild
+            eng.forget_batch()  # a replica about to be reset failed on the way
         failures = {i: e for i, e in failures.items() if stepping[i]}
         everyone = bool(stepping.all())
         eng.measure(None if everyone else stepping)

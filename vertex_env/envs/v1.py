@@ -651,7 +651,7 @@ class NematicEnvV1(VertexEnvV1):
     @classmethod
     def task_measure(cls, engine, replicas, stepped):
         if engine.cfg["observe_defects"]:
-            find_defects_into(engine, engine._index[replicas], None)
+            find_defects_into(engine, engine.index[replicas], None)
 
 
 # ====================================================================== defects
@@ -720,13 +720,21 @@ class DefectPlacementEnvV1(VertexEnvV1):
 
     The ``NematicEnvV1`` grids (with ``charge``) plus ``target`` (2,) in [0, 1] (x / Lx, y / Ly)
     and the finder's table (``defects`` (max_defects, 4): charge, x / Lx, y / Ly, alignment;
-    ``defect_mask``), rows nearest to the target first (``observe_defects`` is True here).
+    ``defect_mask``) of the defects within ``finder_radius`` of the target, nearest first
+    (``observe_defects`` is True here).
 
     ## Rewards
 
     * ``placement`` (1): ``exp(-d^2 / (2 target_sigma^2))``, ``d`` the minimum-image distance
-      from the target to the nearest +1 defect of the finder (of ``target_kind``); 0 if none;
-      ``target_sigma`` = 2;
+      from the target to the nearest +1 defect (of ``target_kind``) that the paper's finder
+      finds among the vertices within ``finder_radius`` = 4 of the target (``envs.finder``: the
+      same algorithm on that window, in one compiled pass); 0 if none (beyond 4 the term is
+      below exp(-2) = 0.14 anyway); ``target_sigma`` = 2. The window keeps the finder at about a
+      sixth of the simulation step at 24 x 24 (the whole-tissue finder costs about twice the
+      step). Against the whole-tissue finder on warmed-up 24 x 24 tissues (155 targets, half of
+      them next to a +1 defect): ``is_success`` agrees on every one, the placement term differs
+      by 0.034 on average (0.016 with ``finder_radius=5``, 0.005 with 6, 0.0003 with 8, at
+      about 1.6, 2.2 and 3.5 times the cost);
     * ``stray`` (0.02): ``-sum |q|`` of the exact three-cell-loop charges of the vertices
       farther than ``success_radius`` from the target (the v0 term counted the finder's other
       defects; the exact charges cost nothing more and sum to zero over the box, so a +1 at
@@ -741,7 +749,8 @@ class DefectPlacementEnvV1(VertexEnvV1):
 
     ## Version history
 
-    * v1: as ``NematicEnvV1`` v1; the stray term from the exact charges.
+    * v1: as ``NematicEnvV1`` v1; the finder on a window around the target; the stray term
+      from the exact charges.
     * v0: initial version (``DefectPlacementEnv``).
     """
 
@@ -809,7 +818,7 @@ class DefectPlacementEnvV1(VertexEnvV1):
             engine.finder = F.FinderScratch(engine.num, len(t.pos), len(t.cell_he))
         active = np.zeros(engine.num, np.int64)
         active[replicas] = M.MEASURE_AFTER_STEP if stepped else M.MEASURE_AT_RESET
-        tissues, geoms = engine._typed_lists()
+        tissues, geoms = engine.typed_lists()
         fs = engine.finder
         targets = np.ascontiguousarray(engine.cfg_f[:, [M.CF_TX, M.CF_TY]])
         weights = np.ascontiguousarray(engine.cfg_f[:, M.CF_W0])

@@ -4,8 +4,8 @@
     penv = nematic_v0.parallel_env(nx=12, ny=12)      # ParallelEnv
     aec = nematic_v0.env(nx=12, ny=12)                # AEC env
 """
-from .tasks import _fixed
+from .tasks import fixed_task
 
-parallel_env, raw_env, env = _fixed("vertex_env/Nematic-v0")
+parallel_env, raw_env, env = fixed_task("vertex_env/Nematic-v0")
 
 __all__ = ["parallel_env", "raw_env", "env"]

@@ -28,7 +28,7 @@ def env(task="vertex_env/Nematic-v0", render_mode=None, config=None, **options):
                                                   **options))
 
 
-def _fixed(task):
+def fixed_task(task):
     """The trio with the task fixed (the ``*_v0`` modules)."""
 
     def par(render_mode=None, config=None, **options):
