@@ -42,6 +42,10 @@ def parse_args(argv=None):
                    help="YAML of hyperparameters per task (default agents/hyperparams/<algo>.yml)")
     p.add_argument("--hyperparams", default="{}", help="JSON overrides of the YAML entry")
     p.add_argument("--timesteps", type=int, help="total SB3 timesteps (YAML: n_timesteps)")
+    p.add_argument("--learning-rate", type=float, help="override of the YAML's learning_rate")
+    p.add_argument("--n-steps", type=int, help="PPO: override of n_steps")
+    p.add_argument("--batch-size", type=int, help="override of batch_size")
+    p.add_argument("--net-arch", type=int, nargs="*", help="override of policy_kwargs.net_arch")
     p.add_argument("--n-envs", type=int, help="env copies (YAML: n_envs)")
     p.add_argument("--vec", default="auto", choices=("auto", "native", "subproc", "dummy"),
                    help="training VecEnv: native vector env (-v1 default), SubprocVecEnv or "
@@ -276,7 +280,15 @@ def main(argv=None):
     a = parse_args(argv)
     from agents import hyperparams as hp
 
-    hyper = hp.load(a.algo, a.env, a.hyperparams_file, json.loads(a.hyperparams))
+    overrides = json.loads(a.hyperparams)
+    for key, value in (("learning_rate", a.learning_rate), ("n_steps", a.n_steps),
+                       ("batch_size", a.batch_size)):
+        if value is not None:
+            overrides[key] = value
+    if a.net_arch is not None:
+        overrides["policy_kwargs"] = {**overrides.get("policy_kwargs", {}),
+                                      "net_arch": list(a.net_arch)}
+    hyper = hp.load(a.algo, a.env, a.hyperparams_file, overrides)
     kw = env_options(a, hyper)
     out = Path(a.out)
     seeds = seeds_of(a)

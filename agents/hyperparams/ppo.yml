@@ -6,20 +6,15 @@
 # ``lin_3e-4`` as in the zoo). ``train.py --hyperparams '{...}'`` overrides single keys.
 # Not tuned: starting points that train in minutes on two cores (see docs/training.md).
 
+# the ids without an entry (the -v0 ones): what train.py used before the YAML files
 default:
-  n_envs: 8
+  n_envs: 2
   n_timesteps: !!float 1e5
   policy: 'MlpPolicy'
-  normalize: true
-  n_steps: 128
-  batch_size: 256
-  gamma: 0.98
-  gae_lambda: 0.95
-  n_epochs: 10
-  learning_rate: !!float 3e-4
+  normalize: false
+  n_steps: 256
+  batch_size: 64
   policy_kwargs: "dict(net_arch=[64, 64])"
-  env_kwargs:
-    flat: true
 
 vertex_env/Nematic-v1:
   n_envs: 16

@@ -1,7 +1,18 @@
 # SAC hyperparameters per task (rl-baselines3-zoo format; see ppo.yml for the keys).
 # Not tuned.
 
+# the ids without an entry (the -v0 ones): what train.py used before the YAML files
 default:
+  n_envs: 2
+  n_timesteps: !!float 1e5
+  policy: 'MlpPolicy'
+  normalize: false
+  batch_size: 256
+  learning_starts: 500
+  buffer_size: 100000
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+vertex_env/Nematic-v1:
   n_envs: 4
   n_timesteps: !!float 5e4
   policy: 'MlpPolicy'

@@ -15,7 +15,7 @@ import vertex_env
 from vertex_env import observables as obs_
 from vertex_env.envs import ConfigError
 
-from conftest import SMALL_V1, V1_IDS, make_v1, same
+from conftest import make_v1, same
 from test_checkers import SB3_DICT_ADVISORIES
 
 

@@ -5,7 +5,8 @@ Three tables:
 * ``bench_single``: one env on one core (numba threads = 1), the default observation, control
   interval 1.0: env steps per CPU-second, the same scene's bare simulation
   (``Simulation.step`` over one control interval), the env's own work as a fraction of it, and
-  what a reset costs in steps. Rates are medians of ``repeats`` timings, by CPU time (the
+  what a reset costs in steps (the bank of start states loaded first, as after the first
+  episodes of a training). Rates are medians of ``repeats`` timings, by CPU time (the
   machine is shared: CPU time counts only this process's work).
 * ``bench_vector``: the native vector env of B replicas on ``threads`` threads, env steps per
   wall second, against the single env on one core; and its serial fraction ``s``, measured on one
@@ -69,6 +70,14 @@ def _median_rate(fn, n, repeats, clock):
     return statistics.median(rates)
 
 
+def _load_bank(env):
+    """Load every start state of a -v1 env's bank now (a bank read from disk loads a state on
+    its first use, about 10 ms; the tables measure the steady state of a long training)."""
+    bank = getattr(env.unwrapped, "bank", None)
+    if bank is not None:
+        bank.states  # noqa: B018
+
+
 def _stepper(env):
     a = np.zeros(env.action_space.shape, np.float32)
 
@@ -93,6 +102,7 @@ def bench_single(cases=SINGLE_CASES, steps=60, repeats=5, progress=None):
         for label, env_id, n, options in cases:
             env = gym.make(env_id, nx=n, ny=n, **options)
             env.reset(seed=0)
+            _load_bank(env)
             step = _stepper(env)
             for _ in range(3):
                 step()  # warm: kernels loaded, the finder's tables built
@@ -162,6 +172,7 @@ def bench_vector(env_id="vertex_env/Nematic-v1", nx=16, envs=(1, 8, 64), threads
     numba.set_num_threads(1)
     env = gym.make(env_id, nx=nx, ny=nx)
     env.reset(seed=0)
+    _load_bank(env)
     step = _stepper(env)
     for _ in range(3):
         step()
@@ -173,6 +184,9 @@ def bench_vector(env_id="vertex_env/Nematic-v1", nx=16, envs=(1, 8, 64), threads
             venv = gym.make_vec(env_id, int(b), vectorization_mode="vector_entry_point", nx=nx,
                                 ny=nx)
             venv.reset(seed=0)
+            bank = venv.unwrapped.engine.bank
+            if bank is not None:
+                bank.states  # noqa: B018  (see _load_bank)
             a = np.zeros(venv.action_space.shape, np.float32)
             s = _serial_fraction(venv, a, max(2, steps // 2))
             numba.set_num_threads(min(int(threads), numba.config.NUMBA_NUM_THREADS))

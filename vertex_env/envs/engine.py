@@ -30,10 +30,6 @@ from .bank import StartBank
 from .config import build_scene, whole_steps
 from .zeta import ZetaMap
 
-COMMON_INFO = ("S", "S_kappa", "t1_count", "t1_step", "t", "step", "start_index",
-               "fine_charges", "failure")
-
-
 def flat_layout(dict_space) -> dict:
     """Where each entry of a Dict space sits in its flattened vector: ``{key: (slice, shape)}``."""
     out, start = {}, 0
@@ -249,7 +245,15 @@ class StepEngine:
 
     def conclude(self, stepped, failures):
         """Rewards and terminations after ``measure``, for the replicas ``stepped`` (a slice or
-        an index array). Returns (rewards (B,), terminated (B,))."""
+        an index array). Returns (rewards (B,), terminated (B,)); for a single env without a
+        failure (reward, False), the same sum in the same order."""
+        if self.num == 1 and not failures:  # the single env: the same sums, in Python floats
+            self.step_count[0] += 1
+            total = self.sims[0].t1_count
+            self.t1_step[0] = total - self.t1_last[0]
+            self.t1_last[0] = total
+            t0, t1, t2, t3 = self.terms[0].tolist()
+            return ((t0 + t1) + t2) + t3, False
         self.step_count[stepped] += 1
         for i in self.index[stepped]:
             total = self.sims[i].t1_count

@@ -335,6 +335,8 @@ class VertexEnvV1(gym.Env):
         failures = eng.advance()
         eng.measure()
         rewards, terminated = eng.conclude(slice(None), failures)
+        if failures:
+            rewards, terminated = rewards[0], terminated[0]
         info = self._info()
         if failures:
             exc = failures[0]
@@ -344,7 +346,7 @@ class VertexEnvV1(gym.Env):
                     Path(self.config["failure_dir"]) / self._failure_name()))
         if self.render_mode == "human":
             self.render()
-        return self._observation(), float(rewards[0]), bool(terminated[0]), False, info
+        return self._observation(), float(rewards), bool(terminated), False, info
 
     def _failure_name(self):
         eng = self.engine
