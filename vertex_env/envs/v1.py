@@ -535,8 +535,8 @@ class NematicEnvV1(VertexEnvV1):
 
     A state of the bank of warmed-up tissues (``bank.StartBank``): ``bank_size`` = 64 tissues,
     each the paper's perturbed lattice (lattice seeds from ``bank_seed`` = 0) run for ``warmup``
-    = 300 time units at the scene's zeta; the bank is made on first use (about 6 s of two cores
-    at 16 x 16) and cached on disk. A reset draws one from the env's RNG (``reset(seed=s)``
+    = 300 time units at the scene's zeta; the bank is made on first use (at 16 x 16 about 12 s
+    of CPU on an idle machine, on both cores) and cached on disk. A reset draws one from the env's RNG (``reset(seed=s)``
     reproduces the episode) or takes ``start_index``. Use another ``bank_seed`` for
     evaluation to start from states never seen in training. ``start="lattice"``: a fresh
     perturbed lattice at every reset instead (warmed up for ``warmup`` at every reset).
