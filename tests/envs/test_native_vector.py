@@ -112,3 +112,14 @@ def test_per_env_wrappers_are_refused_and_vector_wrappers_honoured():
         same(sync.step(a), native.step(a))
     z = native.unwrapped.sims[0].zeta
     np.testing.assert_allclose(z, -0.36 + 0.25 * 0.36)
+
+
+@pytest.mark.parametrize("options", [{"action_mode": "cells"}, {"region_update": "reset"},
+                                     {"observe_defects": True, "observe_charge": False}])
+def test_native_equals_sync_with_other_options(options):
+    sync, native = _pair("vertex_env/NematicDirected-v1", 2, AutoresetMode.NEXT_STEP, **options)
+    same(sync.reset(seed=8), native.reset(seed=8))
+    rng = np.random.default_rng(3)
+    for k in range(5):
+        a = rng.uniform(-1, 1, sync.action_space.shape).astype(np.float32)
+        same(sync.step(a), native.step(a), f"step {k}")
