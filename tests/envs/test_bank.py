@@ -45,9 +45,9 @@ def test_bank_from_disk_equals_the_bank_made(_bank_dir):
 
 
 def test_restore_in_place_equals_a_copy():
-    src = ve.Simulation(ve.Scene(nx=8, ny=8, p0=3.6, zeta=-0.3, dt=0.05, seed=0))
+    src = ve.Simulation(ve.Scene(nx=8, ny=8, dt=0.05, seed=0))  # the paper's scene
     src.run(20.0)
-    dst = ve.Simulation(ve.Scene(nx=8, ny=8, p0=3.6, zeta=-0.3, dt=0.05, seed=5))
+    dst = ve.Simulation(ve.Scene(nx=8, ny=8, dt=0.05, seed=5))
     dst.run(3.0)
     arrays = [id(a) for a in dst.tissue]
     copy = src.copy()

@@ -238,10 +238,14 @@ def test_render_marks_the_tissue(v1_id):
 
 
 # ---------------------------------------------------------------------------- v0 unchanged
-V0_DIGESTS = {  # recorded with main at b21eb8d (before v1): the v0 envs must keep these bits
+# Recorded with the v0 env code of main at b21eb8d (before v1) on the core of main at 11d1d81
+# (whose T1 phase at the end of each step changed the 12x12 trajectory; the 8x8 ones were the
+# same before): the v0 envs must keep these bits. A core change that changes trajectories
+# (tests/simulation/test_digests.py says so) changes them too; record them again then.
+V0_DIGESTS = {
     ("vertex_env/Nematic-v0", ()): "b57dffd08858d8ee",
     ("vertex_env/NematicDirected-v0", (("observe_defects", False),)): "e46d1b0a391eb213",
-    ("vertex_env/DefectPlacement-v0", (("nx", 12), ("ny", 12))): "567987373368882e",
+    ("vertex_env/DefectPlacement-v0", (("nx", 12), ("ny", 12))): "83c313c52b74a7d2",
 }
 
 

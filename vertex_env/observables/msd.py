@@ -7,10 +7,12 @@ previous record. This is exact as long as no centre moves by half a box side or 
 records: record after every run chunk (a chunk of t = 1 moves cells by far less).
 """
 import numpy as np
-from numba import njit
+from vertex_env._jit import kernel
+
+from ..periodic import min_image_1d
 
 
-@njit(cache=True)
+@kernel
 def _advance(centre, previous, unwrapped, origin, box, subtract_drift):
     lx = box[0]
     ly = box[1]
@@ -18,8 +20,8 @@ def _advance(centre, previous, unwrapped, origin, box, subtract_drift):
     for c in range(nc):
         dx = centre[c, 0] - previous[c, 0]
         dy = centre[c, 1] - previous[c, 1]
-        unwrapped[c, 0] += dx - lx * np.rint(dx / lx)
-        unwrapped[c, 1] += dy - ly * np.rint(dy / ly)
+        unwrapped[c, 0] += min_image_1d(dx, lx)
+        unwrapped[c, 1] += min_image_1d(dy, ly)
         previous[c, 0] = centre[c, 0]
         previous[c, 1] = centre[c, 1]
     mx = 0.0
@@ -72,6 +74,27 @@ class MSDRecorder:
         self._times.append(sim.t)
         self._msd.append(value)
         return value
+
+    def state(self) -> dict:
+        """Plain arrays from which ``from_state`` rebuilds this recorder exactly (checkpoints)."""
+        if self._origin is None:
+            raise ValueError("no record yet")
+        return dict(origin=self._origin.copy(), previous=self._previous.copy(),
+                    unwrapped=self.unwrapped.copy(), times=self.times, msd=self.msd,
+                    subtract_drift=np.array(self.subtract_drift))
+
+    @classmethod
+    def from_state(cls, state: dict) -> "MSDRecorder":
+        """The recorder that ``state()`` described; its next ``record`` continues bit for bit."""
+        rec = cls(subtract_drift=bool(state["subtract_drift"]))
+        rec._origin = np.array(state["origin"], float)
+        rec._previous = np.array(state["previous"], float)
+        rec.unwrapped = np.array(state["unwrapped"], float)
+        if not rec._origin.shape == rec._previous.shape == rec.unwrapped.shape:
+            raise ValueError("MSDRecorder state: origin, previous, unwrapped differ in shape")
+        rec._times = [float(t) for t in state["times"]]
+        rec._msd = [float(m) for m in state["msd"]]
+        return rec
 
     @property
     def times(self) -> np.ndarray:

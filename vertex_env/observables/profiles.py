@@ -19,7 +19,9 @@ and accumulators from separate processes can be merged.
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from vertex_env._jit import kernel
+
+from ..periodic import min_image_1d
 
 from .defects import defects as find_defects
 from .topology import tables_for
@@ -33,7 +35,7 @@ Profiles.__doc__ = """Result of ``DefectProfiles.result``: ``r`` bin centres, ``
 ``C_phi_gamma``, the pair counts per bin, the number of defects and snapshots pooled."""
 
 
-@njit(cache=True)
+@kernel
 def _accumulate_cells(dx_def, dy_def, box, centre, area, perim, kappa, sides, dr, nbin,
                       cell_acc, side_acc):
     lx = box[0]
@@ -42,8 +44,8 @@ def _accumulate_cells(dx_def, dy_def, box, centre, area, perim, kappa, sides, dr
         for c in range(centre.shape[0]):
             dx = centre[c, 0] - dx_def[d]
             dy = centre[c, 1] - dy_def[d]
-            dx -= lx * np.rint(dx / lx)
-            dy -= ly * np.rint(dy / ly)
+            dx = min_image_1d(dx, lx)
+            dy = min_image_1d(dy, ly)
             b = int(np.sqrt(dx * dx + dy * dy) / dr)
             if b >= nbin:
                 continue
@@ -57,7 +59,7 @@ def _accumulate_cells(dx_def, dy_def, box, centre, area, perim, kappa, sides, dr
             side_acc[b, n] += 1.0
 
 
-@njit(cache=True)
+@kernel
 def _accumulate_junctions(x_def, y_def, box, pos, he_origin, junction_alive, edge, tension, dr,
                           nbin, junc_acc):
     lx = box[0]
@@ -77,8 +79,8 @@ def _accumulate_junctions(x_def, y_def, box, pos, he_origin, junction_alive, edg
         for d in range(x_def.shape[0]):
             dx = mx - x_def[d]
             dy = my - y_def[d]
-            dx -= lx * np.rint(dx / lx)
-            dy -= ly * np.rint(dy / ly)
+            dx = min_image_1d(dx, lx)
+            dy = min_image_1d(dy, ly)
             r = np.sqrt(dx * dx + dy * dy)
             b = int(r / dr)
             if b >= nbin or r == 0.0:
@@ -148,6 +150,32 @@ class DefectProfiles:
                               t.tension, self.dr, self.nbin, self._junctions)
         self.n_defects += len(plus)
         return len(plus)
+
+    def sums(self) -> dict:
+        """The accumulated sums as plain arrays (``from_sums`` rebuilds the accumulator): per bin
+        ``cells`` (count, area, q, kappa), ``sides`` (n-sided cell counts, n = 0..16),
+        ``junctions`` (count, phi, gamma, phi^2, gamma^2, phi*gamma); ``n_defects``,
+        ``n_snapshots``. Stored, they let runs of many processes be pooled exactly."""
+        if self._cells is None:
+            raise ValueError("no snapshot added yet")
+        return dict(cells=self._cells.copy(), sides=self._sides.copy(),
+                    junctions=self._junctions.copy(), n_defects=int(self.n_defects),
+                    n_snapshots=int(self.n_snapshots))
+
+    @classmethod
+    def from_sums(cls, sums: dict, dr: float, r_max: float,
+                  kinds=("vortex", "aster")) -> "DefectProfiles":
+        """An accumulator holding ``sums`` (as ``sums()`` returns them)."""
+        acc = cls(dr=dr, r_max=r_max, kinds=kinds)
+        for key, attr in (("cells", "_cells"), ("sides", "_sides"), ("junctions", "_junctions")):
+            value = np.array(sums[key], float)
+            if value.shape != getattr(acc, attr).shape:
+                raise ValueError(f"sums[{key!r}] has shape {value.shape}, the bins of dr = "
+                                 f"{dr:g}, r_max = {r_max:g} need {getattr(acc, attr).shape}")
+            setattr(acc, attr, value)
+        acc.n_defects = int(sums["n_defects"])
+        acc.n_snapshots = int(sums["n_snapshots"])
+        return acc
 
     def merge(self, other: "DefectProfiles") -> "DefectProfiles":
         """Add another accumulator's sums (same dr and r_max) into this one."""
