@@ -1,7 +1,7 @@
 """An optional route beyond one machine: Ray RLlib's PPO on the vertex_env tasks, with several
 env runners (processes, on this machine or on every node of a Ray cluster).
 
-    pip install "ray[rllib]"                 # not a dependency of vertex_env
+    pip install -e ".[rllib]"                # Ray RLlib: not a dependency otherwise
     python -m agents.rllib --env vertex_env/Nematic-v1 --iterations 20 --env-runners 2
     python -m agents.rllib --env vertex_env/Nematic-v1 --marl ...    # one agent per region,
                                                                      # one shared policy
