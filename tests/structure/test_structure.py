@@ -15,28 +15,7 @@ KNOWN_CYCLE_EDGES = {
 
 # (module, source text) of reads of another module's underscore names, in files other
 # branches own. The fix is a public hook on the owning class or module.
-KNOWN_PRIVATE_USES = {
-    # envs/vector.py drives the envs it batches through their private hooks (issue 13)
-    ("vertex_env.envs.vector", "s._flags"),  # -> Simulation.kernel_state.flags
-    ("vertex_env.envs.vector", "u._advanced"),  # the back-channel VertexEnv._simulate reads
-    ("vertex_env.envs.vector", "u._failure"),
-    ("vertex_env.envs.vector", "u._cell_zeta"),
-    ("vertex_env.envs.vector", "u._n_interval"),
-    ("vertex_env.envs.vector", "u._check_action"),
-    # marl/ reads the single-agent task's internals (issue 13)
-    ("vertex_env.marl.parallel", "self.task._prev"),
-    ("vertex_env.marl.parallel", "self.task._bin_cells"),
-    ("vertex_env.marl.parallel", "self.task._scene"),
-    ("vertex_env.marl.parallel", "self.task._last_defects"),
-    ("vertex_env.marl.parallel", "self.task._rules"),
-    ("vertex_env.marl.defect_placement_v0", "from vertex_env.marl.tasks import _fixed"),
-    ("vertex_env.marl.nematic_directed_v0", "from vertex_env.marl.tasks import _fixed"),
-    ("vertex_env.marl.nematic_v0", "from vertex_env.marl.tasks import _fixed"),
-    # agents/ reads the envs' internals (issue 13)
-    ("agents.baselines", "env._bins"),
-    ("agents.baselines", "u._scene"),
-    ("agents.baselines", "task._scene"),
-}
+KNOWN_PRIVATE_USES = set()  # issue 13 replaced the last ones by public seams
 
 
 @pytest.fixture(scope="module")
