@@ -44,16 +44,15 @@ class Scene:
         crossings: what happens to cells that are no longer simple polygons. Under every
             policy the T1 rule collapses a junction shorter than ``l0`` that has turned inside
             out (it shrank through zero, or folded over a neighbour, within one step).
-            ``"collapse"`` (default): every step also collapses the shortest junction of any
-            vertex whose edges have turned round (a corner swept through zero angle), whatever
-            its length (a pass over every vertex, 15-23% of a step), and at the end of every
-            compiled call (each ``run``/``step``, and every ``Simulation.chunk_steps`` steps)
-            a crossing that is left stops the run with ``NumericalInstabilityError`` naming the
-            cells. ``"raise"``: the check without the pass (faster; the paper's scene at 64x64
-            then stops within t = 1000 in 12 of 13 runs measured). ``"allow"``: neither; the
-            state may then be no tiling (``Simulation.check`` says so). The default is the one
-            under which the paper's scenes run: 64x64 seeds that stopped at t = 29 and 118
-            under ``"raise"`` reach t = 400.
+            ``"raise"`` (default, the paper's rule and nothing more): at the end of every
+            compiled call (each ``run``/``step``, and every ``Simulation.chunk_steps`` steps) a
+            crossing stops the run with ``NumericalInstabilityError`` naming the cells.
+            ``"collapse"``: every step also collapses the shortest junction of any vertex
+            whose edges have turned round (a corner swept through zero angle), whatever its
+            length (a pass over every vertex, 13-17% of a step), then checks like ``"raise"``;
+            the paper's scene at 64x64 needs it (under ``"raise"`` 12 of 13 runs stopped on a
+            fold before t = 1000; ``vertex-env reproduce`` uses it). ``"allow"``: neither; the
+            state may then be no tiling (``Simulation.check`` says so).
     """
 
     nx: int = 32
@@ -73,7 +72,7 @@ class Scene:
     tolerance: float = 1e-6
     dtype: str = "float64"
     threads: int = 1
-    crossings: str = "collapse"
+    crossings: str = "raise"
 
     def __post_init__(self):
         object.__setattr__(self, "effects", tuple(self.effects))

@@ -236,7 +236,10 @@ class RunSet:
 
 def make_run(label, seed, *, nx, ny, p0, zeta, t_end, dt=0.01, per_decade=12,
              snapshot_times=(), profile_times=(), name=None, **scene_fields) -> RunSpec:
-    """A ``RunSpec`` from physical parameters; records log-spaced from t = 0.1."""
+    """A ``RunSpec`` from physical parameters; records log-spaced from t = 0.1. Runs collapse
+    folds at any length (``Scene(crossings="collapse")``): under the default policy the paper's
+    scene at 64x64 stopped on a fold before t = 1000 in 12 of 13 runs."""
+    scene_fields.setdefault("crossings", "collapse")
     scene = Scene(nx=nx, ny=ny, p0=p0, zeta=zeta, seed=seed, dt=dt, **scene_fields)
     track = max(1, scene.steps_in(1.0)) if dt <= 1.0 else 1
     return RunSpec(name=name or f"{label}_s{seed}", label=str(label), scene=scene.to_dict(),
