@@ -2,6 +2,7 @@
 import numpy as np
 
 import vertex_env as ve
+from vertex_env.mesh.simplicity import crossing_cells
 from vertex_env.batch import SimulationBatch
 
 
@@ -26,7 +27,7 @@ def test_failing_replica_is_isolated():
     assert status[0] == 0 and status[1] != 0
     assert 1 in batch.errors and isinstance(batch.errors[1], ve.NumericalInstabilityError)
     assert good.steps == 200 and bad.steps < 200
-    bad.check(simple=False)  # the failed replica holds its last good state (cells may cross:
-    assert "cross themselves" in str(batch.errors[1]) or not len(  # then the error says so)
-        __import__("vertex_env.mesh.simplicity", fromlist=["x"]).crossing_cells(bad.geometry()))
+    bad.check(simple=False)  # the failed replica holds its last good state; if its cells
+    # cross (the failing call went through such states), the error says so
+    assert "cross themselves" in str(batch.errors[1]) or not len(crossing_cells(bad.geometry()))
     assert list(batch.active) == [True, False]

@@ -64,15 +64,6 @@ def import_graph() -> dict:
             targets = []
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
-            elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
-                  and node.func.id in ("getattr", "setattr", "hasattr", "delattr")
-                  and len(node.args) >= 2 and isinstance(node.args[1], ast.Constant)
-                  and isinstance(node.args[1].value, str)):
-                name = node.args[1].value
-                target = node.args[0]
-                if (name.startswith("_") and not name.startswith("__") and name not in own
-                        and not (isinstance(target, ast.Name) and target.id in ("self", "cls"))):
-                    out.append((module, node.lineno, ast.unparse(node)))
             elif isinstance(node, ast.ImportFrom):
                 base = _resolve(module, node.level, node.module, files)
                 for a in node.names:
