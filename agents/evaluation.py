@@ -24,7 +24,17 @@ interval, ``mean +- t_{0.975, n-1} sd / sqrt(n)``):
 * ``final_distance``: DefectPlacement only: the distance from the target to the nearest +1
   defect after the last step; an episode ending with no +1 defect counts the largest distance
   on the box (half its diagonal) so that the mean stays finite;
-* ``failed``: 1 if the episode ended in a numerical failure.
+* ``failed``: 1 if the episode ended in a numerical failure;
+* ``success``: 1 if the episode succeeded: ``info["is_success"]`` after the last step where the
+  task defines it (DefectPlacement), else 1 if it did not fail (Disturbance: the tissue stayed
+  intact); reported with a Wilson interval (``success_interval``).
+
+``paired_differences`` compares policies seed by seed (the same start tissue and task draws):
+the mean of the per-seed differences of a measure with its Student-t 95% interval.
+``python -m agents.evaluation --model models/disturbance/seed0 --seeds 3000-3049`` evaluates a
+committed model on any seed range, beside the references its task folder names
+(``references.json``: the best open-loop schedule and the feedback controller, both chosen on
+validation seeds), and prints the paired differences.
 
 Every policy sees the same seeds, so the same initial tissues (``reset(seed=s)``).
 """
@@ -44,7 +54,7 @@ import vertex_env  # noqa: F401  (registers the ids)
 from .baselines import BASELINES, EnvSpec, Policy, SB3Policy
 
 DEFAULT_SEEDS = tuple(range(1000, 1010))  # away from the training seeds (small integers)
-MEASURES = ("return", "final_S", "final_S_direction", "final_distance", "failed")
+MEASURES = ("return", "final_S", "final_S_direction", "final_distance", "failed", "success")
 
 
 # ---------------------------------------------------------------------------- envs
@@ -90,6 +100,8 @@ def run_episode(env, policy: Policy, seed: int) -> dict:
     return {"seed": int(seed), "return": total, "final_S": float(info["S"]),
             "final_S_direction": float(info.get("S_direction", math.nan)),
             "final_distance": float(d), "failed": float(info["failure"] is not None),
+            "success": float(info["is_success"] if "is_success" in info
+                             else info["failure"] is None),
             "steps": steps}
 
 
@@ -203,6 +215,61 @@ def load_run(path, algo=None):
     return load_sb3(path, algo), load_normalizer(stats), path
 
 
+def parse_seeds(text: str) -> range:
+    """``"A-B"`` (inclusive) or ``"A"`` -> a range of seeds."""
+    try:
+        if "-" in text:
+            a, b = (int(x) for x in text.split("-", 1))
+        else:
+            a = b = int(text)
+    except ValueError:
+        raise ValueError(f"seeds must be A-B or A (whole numbers), got {text!r}") from None
+    if b < a:
+        raise ValueError(f"seeds {text!r}: the last seed is before the first")
+    return range(a, b + 1)
+
+
+def success_interval(result: Result):
+    """The success rate of a result with its Wilson 95% interval (``vertex_env.stats``)."""
+    from vertex_env.stats import wilson_interval
+
+    k = int(round(sum(e["success"] for e in result.episodes)))
+    return wilson_interval(k, len(result.episodes))
+
+
+def paired_differences(results, reference: str, measure="return") -> dict:
+    """``{policy: Interval}``: mean over seeds of (policy - ``reference``) of ``measure`` with
+    its Student-t 95% interval, pairing episodes by seed (every result must hold the seeds of
+    the reference)."""
+    from vertex_env.stats import paired_difference_ci
+
+    by = {r.policy: {e["seed"]: e[measure] for e in r.episodes} for r in results}
+    if reference not in by:
+        raise ValueError(f"no result named {reference!r}; have {sorted(by)}")
+    ref = by[reference]
+    out = {}
+    for name, eps in by.items():
+        if name == reference:
+            continue
+        if set(eps) != set(ref):
+            raise ValueError(f"{name} and {reference} were run on different seeds")
+        seeds = sorted(ref)
+        out[name] = paired_difference_ci([eps[s] for s in seeds], [ref[s] for s in seeds])
+    return out
+
+
+def paired_table(results, references, measure="return", digits=2) -> str:
+    """Markdown rows ``policy - reference | mean difference [95% CI] | n | above 0`` for every
+    policy against each of ``references``."""
+    lines = [f"| difference of {measure} (paired by seed) | mean [95% CI] | seeds | CI above 0 |",
+             "|---|---|---|---|"]
+    for ref in references:
+        for name, iv in paired_differences(results, ref, measure).items():
+            lines.append(f"| {name} - {ref} | {iv.estimate:.{digits}f} [{iv.low:.{digits}f}, "
+                         f"{iv.high:.{digits}f}] | {iv.n} | {'yes' if iv.low > 0 else 'no'} |")
+    return "\n".join(lines) + "\n"
+
+
 # ---------------------------------------------------------------------------- reports
 def fmt_ci(ci, digits):
     """``mean [lo, hi]`` of a ``mean_ci`` triple (``-`` when undefined)."""
@@ -224,12 +291,16 @@ def _columns(results):
 
 
 def markdown_table(results) -> str:
-    """One row per policy: mean [95% CI] of each measure, the number of episodes."""
+    """One row per policy: mean [95% CI] of each measure, the success rate [Wilson 95% CI],
+    the number of episodes."""
     cols = _columns(results)
-    head = "| policy | episodes | " + " | ".join(f"{c} (mean [95% CI])" for c in cols) + " |"
-    lines = [head, "|" + "---|" * (len(cols) + 2)]
+    head = ("| policy | episodes | " + " | ".join(f"{c} (mean [95% CI])" for c in cols)
+            + " | success [Wilson 95% CI] |")
+    lines = [head, "|" + "---|" * (len(cols) + 3)]
     for r in results:
         cells = [fmt_ci(r.summary[c], 2 if c == "return" else 3) for c in cols]
+        w = success_interval(r)
+        cells.append(f"{w.estimate:.2f} [{w.low:.2f}, {w.high:.2f}]")
         lines.append(f"| {r.policy} | {len(r.episodes)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -306,8 +377,14 @@ def main(argv=None):
     p.add_argument("--env-kwargs", default="{}", help="JSON dict of further env options")
     p.add_argument("--marl", action="store_true", help="run on the PettingZoo parallel env")
     p.add_argument("--episodes", type=int, default=10, help="number of seeds (from --first-seed)")
+    p.add_argument("--seeds", default=None, metavar="A-B",
+                   help="the seeds A..B (inclusive); replaces --episodes and --first-seed")
+    p.add_argument("--references", default=None, metavar="JSON",
+                   help="a task's references.json (default: the one beside a --model's folder)")
     p.add_argument("--first-seed", type=int, default=DEFAULT_SEEDS[0])
-    p.add_argument("--baselines", nargs="*", default=list(BASELINES))
+    p.add_argument("--baselines", nargs="*", default=None,
+                   help=f"baselines by name ({', '.join(BASELINES)}); default all of them, "
+                        "or none when a task's references are found")
     p.add_argument("--model", action="append", default=[], metavar="PATH",
                    help="a saved SB3 model (zip, or a run folder: its best model; repeatable); "
                         "its run_config.json beside it, if any, gives the task and env options "
@@ -321,8 +398,20 @@ def main(argv=None):
     for key, v in (("nx", a.nx), ("ny", a.ny), ("episode_steps", a.episode_steps)):
         if v is not None:
             env_kwargs[key] = v
-    policies = {name: name for name in a.baselines}
+    from .controllers import reference_policies
+
+    refs = {}
+    if a.references is not None:
+        refs = reference_policies(a.references)
+    elif a.model:
+        run_dir = Path(a.model[0])
+        refs = reference_policies((run_dir if run_dir.is_dir() else run_dir.parent).parent
+                                  / "references.json")
+    baselines = a.baselines if a.baselines is not None else ([] if refs else list(BASELINES))
+    policies = {name: name for name in baselines}
+    policies.update(refs)
     marl_kwargs = {}
+    model_names = []
     for path in a.model:
         model, norm, file = load_run(path)
         cfg = file.with_name("run_config.json")
@@ -332,17 +421,25 @@ def main(argv=None):
             a.marl = a.marl or run.get("marl", False)
             marl_kwargs = run.get("marl_kwargs", {})
             a.env = run.get("env", a.env)
-        name = f"{file.parent.name}/{file.stem}"
+        name = file.parent.name if file.stem == "best_model" else f"{file.parent.name}/{file.stem}"
         policies[name] = sb3_policy(model, name, normalizer=norm)
+        model_names.append(name)
     if a.bank_seed is not None:
         env_kwargs["bank_seed"] = a.bank_seed
     if a.marl:
         marl_kwargs = {"flat": True, **marl_kwargs}
-    seeds = range(a.first_seed, a.first_seed + a.episodes)
+    seeds = parse_seeds(a.seeds) if a.seeds else range(a.first_seed, a.first_seed + a.episodes)
     results = compare(policies, a.env, env_kwargs, seeds, a.marl, marl_kwargs, progress=print)
     print(markdown_table(results))
+    others = [name for name in policies if name not in model_names] if model_names else []
+    if others and len(results) > 1:
+        print(paired_table(results, others))
     if a.out:
-        paths = write_report(results, a.out, f"{a.env} {env_kwargs}")
+        paths = write_report(results, a.out, f"{a.env} {env_kwargs}",
+                             {"seeds": [seeds.start, seeds.stop - 1], "env": a.env,
+                              "env_kwargs": env_kwargs})
+        if others and len(results) > 1:
+            (Path(a.out) / "paired.md").write_text(paired_table(results, others))
         print("wrote", ", ".join(str(v) for v in paths.values()))
     return results
 

@@ -66,3 +66,20 @@ vertex_env/DefectPlacement-v1:
   policy_kwargs: "dict(log_std_init=-2.0, net_arch=[128, 128])"
   env_kwargs:
     flat: true
+
+# Not tuned: the Nematic-v1 entry made lighter (the PPO update, not the env, was 75% of the
+# time at n_epochs 10 with gSDE: 92 against 355 env steps/s of the vector env alone).
+vertex_env/Disturbance-v1:
+  n_envs: 16
+  n_timesteps: !!float 3e5
+  policy: 'MlpPolicy'
+  normalize: true
+  n_steps: 64
+  batch_size: 512
+  gamma: 0.98
+  gae_lambda: 0.95
+  n_epochs: 5
+  learning_rate: !!float 3e-4
+  policy_kwargs: "dict(log_std_init=-0.5, net_arch=[64, 64])"
+  env_kwargs:
+    flat: true

@@ -35,7 +35,7 @@ def env_id(request):
 
 # ---------------------------------------------------------------------------- v1
 V1_IDS = ("vertex_env/Nematic-v1", "vertex_env/NematicDirected-v1",
-          "vertex_env/DefectPlacement-v1")
+          "vertex_env/DefectPlacement-v1", "vertex_env/Disturbance-v1")
 # 8 x 8 tissues, a 4-state bank warmed up for 5 time units, half-unit control steps
 SMALL_V1 = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5)
 

@@ -13,6 +13,8 @@ id                              task
 ``vertex_env/DefectPlacement-v1``  ``max_episode_steps``, one compiled measurement pass, and
                                 a native vector env (``gymnasium.make_vec(id, num_envs=B,
                                 vectorization_mode="vector_entry_point")``)
+``vertex_env/Disturbance-v1``   keep the tissue intact at least activity when a hidden patch of
+                                its cells turns extensile (``disturbance``; needs feedback)
 ==============================  ==================================================================
 
 Without importing the package first: ``gymnasium.make("vertex_env:vertex_env/Nematic-v0")``.
@@ -28,6 +30,7 @@ env), ``sb3`` (an SB3 ``VecEnv`` over it), ``factory`` (the one way to build any
 from .config import ConfigError
 from .base import VertexEnv
 from .defect_placement import DefectPlacementEnv
+from .disturbance import DisturbanceEnvV1
 from .nematic import NematicEnv
 from .v1 import DefectPlacementEnvV1, NematicEnvV1, VertexEnvV1
 from .vector import BatchedVectorEnv, batched_vector_env
@@ -46,6 +49,8 @@ ENV_IDS = {
                                       50, "vertex_env.envs.native_vector:NematicVectorEnv"),
     "vertex_env/DefectPlacement-v1": ("vertex_env.envs.v1:DefectPlacementEnvV1", {}, 100,
                                       "vertex_env.envs.native_vector:DefectPlacementVectorEnv"),
+    "vertex_env/Disturbance-v1": ("vertex_env.envs.disturbance:DisturbanceEnvV1", {}, 50,
+                                  "vertex_env.envs.native_vector:DisturbanceVectorEnv"),
 }
 V1_IDS = tuple(k for k in ENV_IDS if k.endswith("-v1"))
 
@@ -62,5 +67,5 @@ def register_envs() -> list:
 
 
 __all__ = ["NematicEnv", "DefectPlacementEnv", "VertexEnv", "NematicEnvV1",
-           "DefectPlacementEnvV1", "VertexEnvV1", "ConfigError", "register_envs", "ENV_IDS",
+           "DefectPlacementEnvV1", "DisturbanceEnvV1", "VertexEnvV1", "ConfigError", "register_envs", "ENV_IDS",
            "V1_IDS", "BatchedVectorEnv", "batched_vector_env", "ZetaMap"]

@@ -210,15 +210,19 @@ class StepEngine:
 
     def advance(self, mask=None):
         """One control interval of every replica in ``mask``; returns {replica: failure}."""
-        if self.num == 1:
-            try:
-                self.sims[0].step(self.n_interval)
-            except NumericalInstabilityError as exc:
-                return {0: exc}
-            return {}
-        batch = self._simulation_batch()
-        status = batch.step(self.n_interval)
-        return {int(b): batch.errors[int(b)] for b in np.flatnonzero(status != 0)}
+        self.env_cls.task_before_advance(self)
+        try:
+            if self.num == 1:
+                try:
+                    self.sims[0].step(self.n_interval)
+                except NumericalInstabilityError as exc:
+                    return {0: exc}
+                return {}
+            batch = self._simulation_batch()
+            status = batch.step(self.n_interval)
+            return {int(b): batch.errors[int(b)] for b in np.flatnonzero(status != 0)}
+        finally:
+            self.env_cls.task_after_advance(self)
 
     def measure(self, mask=None):
         """The measurement pass (and the reward terms) of every replica in ``mask`` (all by

@@ -34,6 +34,7 @@ from gymnasium.vector.utils import batch_space
 
 from .config import ConfigError
 from .engine import StepEngine
+from .disturbance import DisturbanceEnvV1
 from .v1 import DefectPlacementEnvV1, NematicEnvV1, VertexEnvV1, info_row
 
 
@@ -270,3 +271,9 @@ class DefectPlacementVectorEnv(VertexVectorEnv):
     """``vertex_env/DefectPlacement-v1`` as a native vector env."""
 
     env_cls = DefectPlacementEnvV1
+
+
+class DisturbanceVectorEnv(VertexVectorEnv):
+    """``vertex_env/Disturbance-v1`` as a native vector env."""
+
+    env_cls = DisturbanceEnvV1

@@ -446,6 +446,16 @@ class VertexEnvV1(gym.Env):
 
 
     @classmethod
+    def task_before_advance(cls, engine):
+        """Called just before every replica's control interval (after the actions' zeta is
+        written): a task may change the tissues here (a hidden disturbance)."""
+
+    @classmethod
+    def task_after_advance(cls, engine):
+        """Called just after the control interval, before the measurement (undo what
+        ``task_before_advance`` changed that the observation must not see)."""
+
+    @classmethod
     def task_info_columns(cls, engine) -> dict:
         """The task's info keys as columns over every replica."""
         return {}

@@ -1,0 +1,160 @@
+"""Open-loop schedules and hand-written state-feedback controllers of the control suite, and the
+search that picks the best open-loop schedule on validation seeds.
+
+The test a task of the suite must pass (``docs/control.md``): on validation seeds a
+state-feedback controller beats the best open-loop schedule, with the paired 95% interval of the
+per-seed difference above 0. An open-loop schedule is an action sequence fixed at reset: here a
+function of the step number only (``OpenLoop``), since the tasks draw nothing the agent observes
+at reset except a target, which the schedules may use.
+
+* ``OpenLoop``: the action of step ``n`` is ``schedule(n)``; ``open_loop_basis`` the candidates
+  of a task (constants, and switches from one uniform zeta to another at a step), and
+  ``best_open_loop`` the one with the best mean return on given seeds.
+* ``DisturbanceFeedback``: Disturbance-v1's controller: it finds the patch by the rate at which
+  the elongation grid rises (box-filtered over 3 x 3 bins, the patch's size, and taken relative to
+  the tissue's mean rise) and guards the regions around it with the strongest contraction.
+"""
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from .baselines import EnvSpec, Policy
+
+
+class OpenLoop(Policy):
+    """The action sequence ``schedule(n)`` (n = 0, 1, ... steps since reset), whatever the
+    tissue does: a uniform action ``a`` is ``lambda n: a``."""
+
+    def __init__(self, spec: EnvSpec, schedule, name="open-loop"):
+        super().__init__(spec)
+        self.schedule = schedule
+        self.name = name
+        self.n = 0
+
+    def reset(self, seed=None):
+        self.n = 0
+
+    def act(self, observation):
+        a = np.broadcast_to(np.asarray(self.schedule(self.n), np.float32),
+                            self.spec.action_shape).copy()
+        self.n += 1
+        return a
+
+
+def uniform(a):
+    """Schedule: action ``a`` everywhere at every step."""
+    return lambda n: a
+
+
+def switch(a_before, a_after, at):
+    """Schedule: ``a_before`` everywhere for steps < ``at``, ``a_after`` from then on."""
+    return lambda n: a_before if n < at else a_after
+
+
+def open_loop_basis(levels=(-1.0, -0.5, 0.0, 0.5, 1.0), switch_steps=(5, 10, 15)) -> dict:
+    """The candidate schedules, by name: every uniform level, and every switch from a level to
+    a lower one (stronger contraction, since action -1 is zeta = -0.36) at each of
+    ``switch_steps`` (a schedule that spends activity only from when a disturbance can have
+    come)."""
+    out = {f"uniform({a:+.2f})": uniform(a) for a in levels}
+    for a, b in itertools.combinations(sorted(levels, reverse=True), 2):
+        for k in switch_steps:
+            out[f"switch({a:+.2f}->{b:+.2f}@{k})"] = switch(a, b, k)
+    return out
+
+
+def best_open_loop(env_id, env_kwargs, seeds, candidates=None, progress=None):
+    """(name, schedule, {name: mean return}) of the candidate (``open_loop_basis()``) with the
+    best mean return over ``seeds``: the search is done on validation seeds only."""
+    from .evaluation import make_env, run_episode
+
+    candidates = open_loop_basis() if candidates is None else candidates
+    env = make_env(env_id, env_kwargs)
+    spec = EnvSpec.of(env)
+    means = {}
+    try:
+        items = candidates.items()
+        if progress is not None:
+            items = progress(items, total=len(candidates))
+        for name, sched in items:
+            pol = OpenLoop(spec, sched, name)
+            means[name] = float(np.mean([run_episode(env, pol, s)["return"] for s in seeds]))
+    finally:
+        env.close()
+    best = max(means, key=means.get)
+    return best, candidates[best], means
+
+
+def _box3(x):
+    """Mean over the periodic 3 x 3 neighbourhood of each bin."""
+    return sum(np.roll(np.roll(x, i, 0), j, 1) for i in (-1, 0, 1) for j in (-1, 0, 1)) / 9.0
+
+
+class DisturbanceFeedback(Policy):
+    """Guard where the tissue stretches (Disturbance-v1).
+
+    Every step: ``r`` = the elongation grid now minus ``lag`` steps ago, averaged over 3 x 3
+    bins, minus its mean over the grid; where ``r`` exceeds ``delta`` the regions holding the
+    bins within ``reach`` bins of its maximum are guarded (action ``guard``) for the rest of the
+    episode; every other region gets ``free``. Its parameters are chosen on validation seeds
+    (``docs/control.md``)."""
+
+    name = "feedback"
+
+    def __init__(self, spec: EnvSpec, delta=0.05, lag=2, free=1.0, guard=-1.0, reach=1):
+        super().__init__(spec)
+        self.delta, self.lag, self.free, self.guard, self.reach = delta, lag, free, guard, reach
+        gy, gx = spec.grid
+        ry, rx = spec.regions
+        if gy % ry or gx % rx:
+            raise ValueError(f"grid {spec.grid} must be a multiple of the regions {spec.regions}")
+        self.by, self.bx = gy // ry, gx // rx
+        self.reset()
+
+    def reset(self, seed=None):
+        self.history = []
+        self.guarded = np.zeros(self.spec.regions, bool)
+        self.triggers = []
+
+    def act(self, observation):
+        e = self.spec.field(observation, "elongation").astype(float)
+        self.history.append(e)
+        if len(self.history) > self.lag:
+            r = _box3(e - self.history[-1 - self.lag])
+            r -= r.mean()
+            if r.max() > self.delta:
+                gy, gx = r.shape
+                y, x = np.unravel_index(int(np.argmax(r)), r.shape)
+                self.triggers.append(len(self.history) - 1)
+                for dy in range(-self.reach, self.reach + 1):
+                    for dx in range(-self.reach, self.reach + 1):
+                        self.guarded[((y + dy) % gy) // self.by, ((x + dx) % gx) // self.bx] = True
+            self.history = self.history[-self.lag:]
+        return np.where(self.guarded, self.guard, self.free).astype(np.float32)
+
+
+FEEDBACK = {"DisturbanceFeedback": DisturbanceFeedback}
+
+
+def reference_policies(path) -> dict:
+    """``{name: env -> Policy}`` of a task folder's ``references.json`` (``models/<task>/``):
+    ``open_loop`` (a name of ``open_loop_basis()``) and ``feedback`` (``{"class": ...,
+    "params": {...}}``), both chosen on validation seeds; ``{}`` if there is no such file."""
+    import json
+    from pathlib import Path
+
+    path = Path(path)
+    if not path.exists():
+        return {}
+    ref = json.loads(path.read_text())
+    out = {}
+    if "open_loop" in ref:
+        name = ref["open_loop"]
+        sched = open_loop_basis()[name]
+        out[f"best open-loop {name}"] = lambda env: OpenLoop(EnvSpec.of(env), sched, name)
+    if "feedback" in ref:
+        cls, params = FEEDBACK[ref["feedback"]["class"]], ref["feedback"]["params"]
+        out["feedback"] = lambda env: cls(EnvSpec.of(env), **params)
+    return out

@@ -1,0 +1,99 @@
+"""The test of a control task: does state feedback beat every open-loop schedule?
+
+    python -m agents.suite --task vertex_env/Disturbance-v1 --out models/disturbance
+
+1. Selection (bank 1, seeds ``--select`` = 2000-2015): the best open-loop schedule of
+   ``controllers.open_loop_basis()`` (uniform levels and switches to stronger contraction) and the
+   feedback controller's parameters from a small grid, each by mean return.
+2. Test of the task (bank 1, seeds ``--check`` = 2100-2149, never used for a choice): the paired
+   95% interval of (feedback - best open-loop) per-seed return. The task passes if it lies above
+   0. Writes ``references.json`` (the two chosen references, the figures) and ``task_test.csv``
+   (per seed) into ``--out``.
+
+The trained controllers are tested later on bank 2 (``python -m agents.evaluation``), where
+neither the references nor the models were chosen.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import itertools
+import json
+from pathlib import Path
+
+from .baselines import EnvSpec
+from .controllers import FEEDBACK, OpenLoop, best_open_loop, open_loop_basis
+from .evaluation import Result, make_env, paired_differences, parse_seeds, run_episode
+
+VALIDATION_BANK = 1
+FEEDBACK_GRIDS = {
+    "vertex_env/Disturbance-v1": ("DisturbanceFeedback",
+                                  {"delta": (0.04, 0.05), "free": (1.0, 0.5), "reach": (1,)}),
+}
+
+
+def _episodes(env_id, env_kwargs, make_policy, seeds):
+    env = make_env(env_id, env_kwargs)
+    try:
+        pol = make_policy(env)
+        return [run_episode(env, pol, s) for s in seeds]
+    finally:
+        env.close()
+
+
+def run(task, out, select, check, progress=print) -> dict:
+    kw = {"bank_seed": VALIDATION_BANK}
+    progress(f"{task}: open-loop search over {len(open_loop_basis())} schedules on seeds "
+             f"{select.start}-{select.stop - 1}")
+    best, sched, means = best_open_loop(task, kw, select)
+    cls_name, grid = FEEDBACK_GRIDS[task]
+    cls = FEEDBACK[cls_name]
+    fb_means = {}
+    for values in itertools.product(*grid.values()):
+        params = dict(zip(grid, values))
+        eps = _episodes(task, kw, lambda env: cls(EnvSpec.of(env), **params), select)
+        fb_means[json.dumps(params)] = sum(e["return"] for e in eps) / len(eps)
+        progress(f"  feedback {params}: {fb_means[json.dumps(params)]:.2f}")
+    fb_params = json.loads(max(fb_means, key=fb_means.get))
+    progress(f"  best open-loop {best}: {means[best]:.2f}; feedback {fb_params}")
+    res = [Result(f"best open-loop {best}",
+                  _episodes(task, kw, lambda env: OpenLoop(EnvSpec.of(env), sched, best), check)),
+           Result("feedback", _episodes(task, kw, lambda env: cls(EnvSpec.of(env), **fb_params),
+                                        check))]
+    iv = paired_differences(res, res[0].policy)["feedback"]
+    verdict = {"feedback - best open-loop": [iv.estimate, iv.low, iv.high], "n": iv.n,
+               "passes": bool(iv.low > 0)}
+    progress(f"  check seeds {check.start}-{check.stop - 1}: feedback - open-loop = "
+             f"{iv.estimate:.2f} [{iv.low:.2f}, {iv.high:.2f}] -> "
+             f"{'passes' if iv.low > 0 else 'FAILS'}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    record = {"task": task, "open_loop": best, "feedback": {"class": cls_name, "params": fb_params},
+              "selection": {"bank_seed": VALIDATION_BANK, "seeds": [select.start, select.stop - 1],
+                            "open_loop_means": means, "feedback_means": fb_means},
+              "check": {"bank_seed": VALIDATION_BANK, "seeds": [check.start, check.stop - 1],
+                        **verdict,
+                        "means": {r.policy: r.summary["return"][0] for r in res}}}
+    (out / "references.json").write_text(json.dumps(record, indent=1))
+    with open(out / "task_test.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["policy", "seed", "return", "failed", "success", "steps"])
+        for r in res:
+            for e in r.episodes:
+                w.writerow([r.policy, e["seed"], e["return"], e["failed"], e["success"],
+                            e["steps"]])
+    return record
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m agents.suite", description=__doc__.split("\n")[0])
+    p.add_argument("--task", default="vertex_env/Disturbance-v1", choices=sorted(FEEDBACK_GRIDS))
+    p.add_argument("--out", required=True)
+    p.add_argument("--select", default="2000-2015", help="selection seeds A-B (bank 1)")
+    p.add_argument("--check", default="2100-2149", help="seeds of the task test A-B (bank 1)")
+    a = p.parse_args(argv)
+    run(a.task, a.out, parse_seeds(a.select), parse_seeds(a.check))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,91 @@
+"""Disturbance-v1: the hidden patch acts during the step, is never observed, and is the only
+difference from the same task without it."""
+import gymnasium as gym
+import numpy as np
+import pytest
+from conftest import SMALL_V1, same
+
+from vertex_env.envs import ConfigError, ZetaMap
+
+KW = dict(SMALL_V1, onset=(2, 3), patch_radius=2.0)
+
+
+def make(**kw):
+    return gym.make("vertex_env/Disturbance-v1", **{**KW, **kw})
+
+
+def rollout(env, n, a=0.6):
+    obs, info = env.reset(seed=3)
+    out = [(obs, info)]
+    for _ in range(n):
+        obs, r, term, trunc, info = env.step(np.full(env.action_space.shape, a, np.float32))
+        out.append((obs, info))
+    return out
+
+
+def test_check_env():
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(make().unwrapped, skip_render_check=True)
+
+
+def test_patch_changes_the_tissue_only_from_onset_and_stays_hidden():
+    on, off = make(), make(disturbance=False)
+    a = 0.6
+    ron, roff = rollout(on, 4, a), rollout(off, 4, a)
+    for k in range(3):  # steps 0, 1 (and the reset): the patch is not there yet
+        same(ron[k][0], roff[k][0])
+    assert not ron[2][1]["disturbance_on"] and ron[3][1]["disturbance_on"]
+    assert ron[3][1]["patch_cells"] > 0 and ron[3][1]["onset_step"] == 2
+    pos_on, pos_off = on.unwrapped.sim.tissue.pos, off.unwrapped.sim.tissue.pos
+    assert not np.array_equal(pos_on, pos_off)          # the patch moved the tissue
+    same(on.unwrapped.sim.tissue.zeta, off.unwrapped.sim.tissue.zeta)  # commanded zeta, exactly
+    seen = ron[-1][0]["zeta"]
+    np.testing.assert_allclose(seen[seen != 0], a, atol=1e-6)  # what is seen (empty bins: 0)
+
+
+def test_patch_zeta_during_the_step():
+    env = make().unwrapped
+    env.reset(seed=1)
+    seen = []
+    orig = env.engine.sims[0].step
+
+    def spy(n):
+        seen.append(env.engine.sims[0].tissue.zeta.copy())
+        return orig(n)
+
+    env.engine.sims[0].step = spy
+    for _ in range(3):
+        env.step(np.zeros(env.action_space.shape, np.float32))
+    z0 = seen[0][0]
+    np.testing.assert_allclose(z0, ZetaMap(env.config["zeta_range"]).zeta(0.0), rtol=1e-14)
+    cells = env.engine.params[0]["cells"]
+    assert np.all(seen[1] == z0)                        # before the onset step
+    np.testing.assert_allclose(seen[2][cells], z0 + 0.3, rtol=1e-14)
+    rest = np.setdiff1d(np.arange(len(seen[2])), cells)
+    assert np.all(seen[2][rest] == z0)
+
+
+def test_vector_env_matches_single_envs():
+    vec = gym.make_vec("vertex_env/Disturbance-v1", num_envs=2,
+                       vectorization_mode="vector_entry_point", **KW)
+    singles = [make() for _ in range(2)]
+    obs, _ = vec.reset(seed=[5, 6])
+    for i, e in enumerate(singles):
+        o, _ = e.reset(seed=5 + i)
+        same(o, {k: v[i] for k, v in obs.items()})
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        acts = rng.uniform(-1, 1, (2,) + singles[0].action_space.shape).astype(np.float32)
+        obs, rew, term, trunc, info = vec.step(acts)
+        for i, e in enumerate(singles):
+            o, r, t, _, inf = e.step(acts[i])
+            same(o, {k: v[i] for k, v in obs.items()})
+            assert r == rew[i] and inf["patch_cells"] == info["patch_cells"][i]
+
+
+@pytest.mark.parametrize("bad", [dict(onset=(5, 5)), dict(patch_radius=0.0),
+                                 dict(direction=0.3), dict(disturbance="yes")])
+def test_bad_options_raise(bad):
+    with pytest.raises(ConfigError):
+        make(**bad)
