@@ -71,7 +71,7 @@ vertex_env/DefectPlacement-v1:
 # time at n_epochs 10 with gSDE: 92 against 355 env steps/s of the vector env alone).
 vertex_env/Disturbance-v1:
   n_envs: 16
-  n_timesteps: !!float 3e5
+  n_timesteps: !!float 5e5
   policy: 'MlpPolicy'
   normalize: true
   n_steps: 64

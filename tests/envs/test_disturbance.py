@@ -89,3 +89,14 @@ def test_vector_env_matches_single_envs():
 def test_bad_options_raise(bad):
     with pytest.raises(ConfigError):
         make(**bad)
+
+
+def test_elongation_rate_is_the_change_of_the_grid():
+    env = make()
+    steps = rollout(env, 3)
+    assert np.all(steps[0][0]["elongation_rate"] == 0)
+    for (prev, _), (now, _) in zip(steps, steps[1:]):
+        np.testing.assert_array_equal(now["elongation_rate"],
+                                      np.clip(now["elongation"] - prev["elongation"], -1, 1))
+    assert np.abs(steps[-1][0]["elongation_rate"]).max() > 0
+    assert "elongation_rate" not in make(observe_rate=False).observation_space.spaces

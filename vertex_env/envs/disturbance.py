@@ -9,6 +9,7 @@ a controller can see.
 from __future__ import annotations
 
 import numpy as np
+from gymnasium import spaces
 
 from .config import ConfigError, check_bool, check_float, check_int, check_pair
 from .v1 import NematicEnvV1
@@ -50,7 +51,9 @@ class DisturbanceEnvV1(NematicEnvV1):
     ## Options
 
     ``patch_offset`` (0.3), ``patch_radius`` (3.0), ``onset`` ((5, 25): first step, last + 1),
-    ``disturbance`` (True; False: the same task without the patch). The scene uses
+    ``disturbance`` (True; False: the same task without the patch), ``observe_rate`` (True: the
+    observation has ``elongation_rate`` (gy, gx), the change of the ``elongation`` grid over the
+    last control step, 0 at reset: the patch shows as a local rise). The scene uses
     ``crossings="collapse"`` (every -v1 scene may; without the patch the folds it collapses
     are rare). ``info``: ``disturbance_on``, ``onset_step``, ``patch_centre``, ``patch_cells``.
     """
@@ -62,6 +65,7 @@ class DisturbanceEnvV1(NematicEnvV1):
         "patch_radius": lambda n, v: check_float(n, v, 0.0, 1e3, lo_open=True),
         "onset": _onset,
         "disturbance": check_bool,
+        "observe_rate": check_bool,
     }
     task_reset_keys = ()
 
@@ -70,8 +74,27 @@ class DisturbanceEnvV1(NematicEnvV1):
         cfg = NematicEnvV1.default_config()
         cfg["scene"] = {**cfg["scene"], "crossings": "collapse"}
         cfg["reward_weights"] = {"order": 1.0, "gain": 0.0, "activity": 0.5}
-        cfg.update(patch_offset=0.3, patch_radius=3.0, onset=(5, 25), disturbance=True)
+        cfg.update(patch_offset=0.3, patch_radius=3.0, onset=(5, 25), disturbance=True,
+                   observe_rate=True)
         return cfg
+
+    @classmethod
+    def task_spaces(cls, cfg) -> dict:
+        if not cfg["observe_rate"]:
+            return {}
+        return {"elongation_rate": spaces.Box(-1.0, 1.0, tuple(cfg["grid"]), np.float32)}
+
+    @classmethod
+    def task_measure(cls, engine, replicas, stepped):
+        super().task_measure(engine, replicas, stepped)
+        if not engine.cfg["observe_rate"]:
+            return
+        now = engine.obs[replicas, engine.layout["elongation"][0]]
+        if getattr(engine, "prev_elongation", None) is None:
+            engine.prev_elongation = np.zeros((engine.num, now.shape[-1]), np.float32)
+        rate = np.clip(now - engine.prev_elongation[replicas], -1.0, 1.0) if stepped else 0.0
+        engine.obs[replicas, engine.layout["elongation_rate"][0]] = rate
+        engine.prev_elongation[replicas] = now
 
     @classmethod
     def task_check_config(cls, cfg, scene):
