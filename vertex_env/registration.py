@@ -20,6 +20,9 @@ PACKAGE = "gymnasium"
 
 
 def _register() -> None:
+    envs = sys.modules.get(f"{__package__}.envs")
+    if envs is not None and not hasattr(envs, "register_envs"):
+        return  # vertex_env.envs is importing gymnasium: it registers the ids at its own end
     try:
         from .envs import register_envs
 

@@ -66,6 +66,8 @@ def register_envs() -> list:
     return list(ENV_IDS)
 
 
+register_envs()  # importing the envs registers them, whoever imported gymnasium first
+
 __all__ = ["NematicEnv", "DefectPlacementEnv", "VertexEnv", "NematicEnvV1",
            "DefectPlacementEnvV1", "DisturbanceEnvV1", "VertexEnvV1", "ConfigError", "register_envs", "ENV_IDS",
            "V1_IDS", "BatchedVectorEnv", "batched_vector_env", "ZetaMap"]

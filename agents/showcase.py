@@ -1,0 +1,141 @@
+"""What a trained controller is shown with: learning curves over its training seeds, a
+side-by-side GIF of a controlled and an uncontrolled episode from the same start state, and the
+committed model folder.
+
+    python -m agents.showcase curves runs/dist/ppo --out models/disturbance/learning_curves.png
+    python -m agents.showcase gif models/disturbance/seed0 --seed 3000 \
+        --out models/disturbance/controlled_vs_uncontrolled.gif
+    python -m agents.showcase collect runs/dist/ppo/seed0 models/disturbance/seed0
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+
+def learning_curves(run_dirs, path, title=None):
+    """Mean validation return (``evaluations.npz`` of SB3's ``EvalCallback``) against
+    timesteps, one line per training seed, with the seeds' mean (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.0, 3.4))
+    curves = []
+    for d in run_dirs:
+        data = np.load(Path(d) / "evaluations.npz")
+        t, r = data["timesteps"], data["results"].mean(axis=1)
+        curves.append((t, r))
+        ax.plot(t, r, "-o", ms=3, lw=1, alpha=0.7, label=Path(d).name)
+    n = min(len(t) for t, _ in curves)
+    if len(curves) > 1 and n:
+        ax.plot(curves[0][0][:n], np.mean([r[:n] for _, r in curves], axis=0), "k-", lw=2,
+                label="mean over seeds")
+    ax.set_xlabel("environment steps (SB3 timesteps)")
+    ax.set_ylabel("mean validation return")
+    if title:
+        ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return Path(path)
+
+
+def side_by_side_gif(env_id, env_kwargs, left, right, seed, path, fps=6, labels=("", "")):
+    """Run ``left`` and ``right`` (functions env -> Policy) from ``reset(seed=seed)`` (the same
+    start state and task draws) and write their frames side by side (imageio GIF)."""
+    import imageio.v2 as imageio
+
+    from .evaluation import make_env
+
+    envs = [make_env(env_id, {**env_kwargs, "render_mode": "rgb_array"}) for _ in range(2)]
+    try:
+        pols = [make(e) for make, e in zip((left, right), envs)]
+        obs = []
+        for e, p in zip(envs, pols):
+            p.reset(seed)
+            obs.append(e.reset(seed=seed)[0])
+        frames, alive = [], [True, True]
+        last = [e.render() for e in envs]
+        frames.append(_stack(last, labels))
+        while any(alive):
+            for k, (e, p) in enumerate(zip(envs, pols)):
+                if not alive[k]:
+                    continue
+                obs[k], _, term, trunc, _ = e.step(p.act(obs[k]))
+                last[k] = e.render()
+                alive[k] = not (term or trunc)
+            frames.append(_stack(last, labels))
+        imageio.mimsave(path, frames, duration=1.0 / fps, loop=0)
+    finally:
+        for e in envs:
+            e.close()
+    return Path(path)
+
+
+def _stack(frames, labels):
+    h = max(f.shape[0] for f in frames)
+    pad = [np.pad(f, ((0, h - f.shape[0]), (0, 0), (0, 0)), constant_values=255) for f in frames]
+    gap = np.full((h, 8, 3), 255, np.uint8)
+    return np.concatenate([pad[0], gap, pad[1]], axis=1)
+
+
+MODEL_FILES = ("best_model.zip", "best_vecnormalize.pkl", "run_config.json", "evaluations.npz")
+
+
+def collect(run_dir, dest):
+    """Copy what a trained seed is evaluated from into ``dest`` (``models/<task>/seed<k>``):
+    the best model, its normalisation statistics, the config, the learning curve, and a
+    ``retrain.txt`` with the command that retrains it."""
+    run_dir, dest = Path(run_dir), Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in MODEL_FILES:
+        shutil.copy2(run_dir / name, dest / name)
+    cfg = json.loads((run_dir / "run_config.json").read_text())
+    seed = cfg.get("seed", run_dir.name.removeprefix("seed"))
+    env = cfg.get("env")
+    (dest / "retrain.txt").write_text(
+        f"python train.py --env {env} --seeds {seed} --out runs/retrain --eval-freq 50000 "
+        f"--val-episodes 16 --eval-episodes 0\n")
+    return dest
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m agents.showcase", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("curves")
+    c.add_argument("runs", help="folder of seed<k> run folders")
+    c.add_argument("--out", required=True)
+    g = sub.add_parser("gif")
+    g.add_argument("model", help="a model folder (models/<task>/seed<k>)")
+    g.add_argument("--seed", type=int, default=3000)
+    g.add_argument("--bank-seed", type=int, default=2)
+    g.add_argument("--out", required=True)
+    k = sub.add_parser("collect")
+    k.add_argument("run")
+    k.add_argument("dest")
+    a = p.parse_args(argv)
+    if a.cmd == "curves":
+        dirs = sorted(d for d in Path(a.runs).glob("seed*") if (d / "evaluations.npz").exists())
+        print(learning_curves(dirs, a.out, Path(a.runs).name))
+    elif a.cmd == "collect":
+        print(collect(a.run, a.dest))
+    else:
+        from .baselines import ConstantZeta, EnvSpec
+        from .evaluation import load_run, sb3_policy
+
+        model, norm, file = load_run(a.model)
+        run = json.loads(file.with_name("run_config.json").read_text())
+        kw = {**run["env_kwargs"], "bank_seed": a.bank_seed}
+        print(side_by_side_gif(run["env"], kw, sb3_policy(model, "ppo", normalizer=norm),
+                               lambda env: ConstantZeta(EnvSpec.of(env)), a.seed, a.out))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,97 @@
+"""The control suite's parts: open-loop schedules, the disturbance controller, paired
+differences and seed ranges, the side-by-side GIF."""
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from agents.baselines import EnvSpec
+from agents.controllers import DisturbanceFeedback, OpenLoop, open_loop_basis, switch
+from agents.evaluation import Result, paired_differences, paired_table, parse_seeds
+
+
+def spec(grid=(8, 8), regions=(4, 4)):
+    return EnvSpec("single", "vertex_env/Disturbance-v1", regions, (-0.36, 0.0), -0.18,
+                   np.array([17.0, 15.0]), regions, grid, None)
+
+
+def test_parse_seeds():
+    assert parse_seeds("3000-3049") == range(3000, 3050)
+    assert parse_seeds("7") == range(7, 8)
+    for bad in ("9-3", "a-b", "1.5"):
+        with pytest.raises(ValueError):
+            parse_seeds(bad)
+
+
+def test_open_loop_follows_its_schedule_whatever_it_sees():
+    pol = OpenLoop(spec(), switch(1.0, -0.5, 2))
+    acts = [pol.act(None) for _ in range(4)]
+    assert [float(a[0, 0]) for a in acts] == [1.0, 1.0, -0.5, -0.5]
+    assert acts[0].shape == (4, 4) and acts[0].dtype == np.float32
+    pol.reset(0)
+    assert float(pol.act(None)[0, 0]) == 1.0
+    basis = open_loop_basis()
+    assert len(basis) == 5 + 10 * 3  # 5 levels, 10 pairs to a lower level, 3 switch steps
+    assert all(basis[k](40) <= basis[k](0) for k in basis)  # never back to less contraction
+
+
+def _obs(e):
+    return {"elongation": np.asarray(e, np.float32)}
+
+
+def test_disturbance_feedback_guards_where_the_tissue_stretches():
+    pol = DisturbanceFeedback(spec(), delta=0.05, lag=2)
+    base = np.full((8, 8), 0.4)
+    for _ in range(3):  # a uniform rise is the whole tissue, not a patch: no guard
+        base = base + 0.05
+        a = pol.act(_obs(base))
+    assert np.all(a == 1.0)
+    bump = base.copy()
+    for k in range(3):
+        bump[4:7, 1:4] += 0.08  # a 3 x 3-bin patch stretching around bin (5, 2)
+        a = pol.act(_obs(bump))
+    guarded = a == -1.0
+    assert guarded[2, 1] and guarded[2, 0] and guarded[3, 1]   # regions of bins 4..6 x 1..3
+    assert not guarded[0, 3] and guarded.sum() <= 4
+    pol.reset(1)
+    assert np.all(pol.act(_obs(base)) == 1.0)
+
+
+def _result(name, values, seeds):
+    return Result(name, [{"seed": s, "return": v, "final_S": 0.0, "final_S_direction": math.nan,
+                          "final_distance": math.nan, "failed": 0.0, "success": 1.0}
+                         for s, v in zip(seeds, values)])
+
+
+def test_paired_differences_pair_by_seed():
+    rng = np.random.default_rng(0)
+    common = rng.normal(10, 5, 30)           # the start state: most of the spread
+    a, b = common + 1.0 + rng.normal(0, 0.3, 30), common + rng.normal(0, 0.3, 30)
+    seeds = list(range(100, 130))
+    ra, rb = _result("a", a, seeds), _result("b", b[::-1], seeds[::-1])  # order must not matter
+    iv = paired_differences([ra, rb], "b")["a"]
+    d = a - b
+    half = stats.t.ppf(0.975, 29) * d.std(ddof=1) / math.sqrt(30)
+    assert iv.estimate == pytest.approx(d.mean()) and iv.low == pytest.approx(d.mean() - half)
+    assert iv.low > 0  # paired: clearly positive; unpaired the spread of 5 would hide it
+    welch = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
+    assert welch.low < 0 < iv.low
+    assert "| a - b |" in paired_table([ra, rb], ["b"]) and "| yes |" in paired_table([ra, rb], ["b"])
+    with pytest.raises(ValueError):
+        paired_differences([ra, _result("c", a, range(30))], "c")
+
+
+def test_side_by_side_gif(tmp_path):
+    import imageio.v3 as iio
+
+    from agents.baselines import ConstantZeta
+    from agents.showcase import side_by_side_gif
+
+    kw = dict(nx=8, ny=8, warmup=5.0, bank_size=2, control_interval=0.5, render_width=120,
+              max_episode_steps=3)
+    path = side_by_side_gif("vertex_env/Disturbance-v1", kw,
+                            lambda env: OpenLoop(EnvSpec.of(env), lambda n: -1.0),
+                            lambda env: ConstantZeta(EnvSpec.of(env)), 4, tmp_path / "x.gif")
+    frames = iio.imread(path)
+    assert frames.shape[0] == 4 and frames.shape[2] >= 2 * 120 + 8
