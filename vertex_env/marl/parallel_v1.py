@@ -21,18 +21,21 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from ..envs import factory
-from ..envs.config import ConfigError, check_bool, check_choice, check_int
+from ..envs.config import ConfigError, check_bool, check_choice, check_float, check_int
 from ..envs.v1 import DefectPlacementEnvV1, NematicEnvV1
 from . import local
 
 MARL_RULES = {
     "window": lambda n, v: check_int(n, v, 0, 64),
-    "reward_mode": lambda n, v: check_choice(n, v, ("shared", "local")),
+    "reward_mode": lambda n, v: check_choice(n, v, ("shared", "local", "mixed")),
+    "local_weight": lambda n, v: check_float(n, v, 0.0, 1.0),
+    "observe_position": check_bool,
     "flat": check_bool,
     "max_episode_steps": lambda n, v: check_int(n, v, 1, 10**7),
 }
-MARL_DEFAULTS = {"window": 2, "reward_mode": "shared", "flat": True, "max_episode_steps": None}
-GRID_KEYS = ("charge", "elongation", "nematic", "zeta")
+MARL_DEFAULTS = {"window": 2, "reward_mode": "shared", "flat": True, "max_episode_steps": None,
+                 "local_weight": 0.5, "observe_position": False}
+GRID_KEYS = ("charge", "elongation", "elongation_rate", "nematic", "zeta")
 
 
 class VertexParallelEnvV1(ParallelEnv):
@@ -66,12 +69,15 @@ class VertexParallelEnvV1(ParallelEnv):
     | `own_zeta`      | (1,)         | the agent's zeta now, in action units               |
     | `direction`     | (2,)         | NematicDirected: (cos 2phi, sin 2phi)               |
     | `target_offset` | (2,)         | DefectPlacement: minimum-image offset from the region centre to the target over half the box, in [-1, 1] |
+    | `elongation_rate` | (wy, wx)   | Disturbance: the task's elongation-rate grid in the window |
+    | `position`      | (2,)         | with ``observe_position=True``: the region centre (x, y) over the box, in [0, 1] |
 
     ``env.state()`` is the task's flat observation (``state_space``).
 
     ## Rewards
 
-    ``reward_mode="shared"`` (default): the task reward for every agent. ``"local"``: the
+    ``reward_mode="shared"`` (default): the task reward for every agent; ``"mixed"``:
+    ``(1 - local_weight)`` times it plus ``local_weight`` (0.5) times the local one. ``"local"``: the
     task's terms on the agent's region: Nematic ``order`` = pair order over the adjacent
     pairs with a cell in the region (NematicDirected: <cos 2(psi - phi)> over its cells),
     ``gain`` its change, ``activity`` = -|zeta_region| / max(|lo|, |hi|); DefectPlacement
@@ -157,6 +163,8 @@ class VertexParallelEnvV1(ParallelEnv):
             obs["direction"] = spaces.Box(-1.0, 1.0, (2,), np.float32)
         if "target" in task_spaces:
             obs["target_offset"] = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        if self.marl_config["observe_position"]:
+            obs["position"] = spaces.Box(0.0, 1.0, (2,), np.float32)
         self.dict_observation_space = spaces.Dict(obs)
         agent_obs = (spaces.flatten_space(self.dict_observation_space)
                      if self.marl_config["flat"] else self.dict_observation_space)
@@ -164,7 +172,8 @@ class VertexParallelEnvV1(ParallelEnv):
         self.observation_spaces = {a: agent_obs for a in self.possible_agents}
         self.action_spaces = {a: agent_act for a in self.possible_agents}
         self.state_space = spaces.flatten_space(self.task.dict_observation_space)
-        # the gather: source = [task flat obs (D) | own zeta (n) | target offsets (n, 2)]
+        # the gather: source = [task flat obs (D) | own zeta (n) | target offsets (n, 2) |
+        # region centres (n, 2)]
         n = len(self.possible_agents)
         task_layout = self.task.flat_layout
         D = self.state_space.shape[0]
@@ -186,8 +195,13 @@ class VertexParallelEnvV1(ParallelEnv):
                 parts.append(np.broadcast_to(start + np.arange(2), (n, 2)))
             elif key == "target_offset":
                 parts.append(D + n + 2 * np.arange(n)[:, None] + np.arange(2)[None, :])
+            elif key == "position":
+                parts.append(D + 3 * n + 2 * np.arange(n)[:, None] + np.arange(2)[None, :])
         self._gather = np.ascontiguousarray(np.concatenate(parts, axis=1), np.int64)
-        self._source = np.zeros(D + 3 * n, np.float32)
+        self._source = np.zeros(D + 5 * n, np.float32)
+        ry, rx = self.regions
+        i, j = np.divmod(np.arange(n), rx)  # row-major: region (i = y, j = x)
+        self._source[D + 3 * n:] = np.stack([(j + 0.5) / rx, (i + 0.5) / ry], 1).reshape(-1)
         self._D = D
 
     def observation_space(self, agent):
@@ -236,7 +250,7 @@ class VertexParallelEnvV1(ParallelEnv):
         box = np.asarray(self.task.scene.box, float)
         self._centres = local.region_centres(box, self.regions)
         params = self.task.episode_parameters
-        offsets = self._source[self._D + n:].reshape(n, 2)
+        offsets = self._source[self._D + n:self._D + 3 * n].reshape(n, 2)
         if "target" in params:
             d = local.min_image(np.asarray(params["target"])[None, :] - self._centres, box)
             offsets[:] = np.clip(d / (box / 2.0), -1.0, 1.0)
@@ -277,6 +291,11 @@ class VertexParallelEnvV1(ParallelEnv):
             rewards = np.zeros(n)
             for v in terms.values():
                 rewards += v
+            if self.marl_config["reward_mode"] == "mixed":
+                lam = self.marl_config["local_weight"]
+                rewards = (1.0 - lam) * reward + lam * rewards
+                terms = {t: (1.0 - lam) * info["reward_terms"][t] + lam * v
+                         for t, v in terms.items()}
         obs = self._observations()
         names = list(info["reward_terms"])
         infos = {}
