@@ -52,7 +52,11 @@ def parse_args(argv=None):
                         "DummyVecEnv")
     p.add_argument("--dummy", action="store_true", help="same as --vec dummy")
     p.add_argument("--marl", action="store_true", help="PettingZoo route, parameter sharing")
-    p.add_argument("--reward-mode", default="shared", choices=("shared", "local"))
+    p.add_argument("--reward-mode", default="shared", choices=("shared", "local", "mixed"))
+    p.add_argument("--local-weight", type=float, default=None,
+                   help="multi-agent, --reward-mode mixed: weight of the local reward")
+    p.add_argument("--observe-position", action="store_true",
+                   help="multi-agent: each agent observes its region's centre")
     p.add_argument("--window", type=int, default=None, help="multi-agent window (bins)")
     p.add_argument("--nx", type=int)
     p.add_argument("--ny", type=int)
@@ -143,6 +147,10 @@ def train_one(a, seed, hyper, kw, out) -> dict:
     marl_kwargs = {"reward_mode": a.reward_mode}
     if a.window is not None:
         marl_kwargs["window"] = a.window
+    if a.local_weight is not None:
+        marl_kwargs["local_weight"] = a.local_weight
+    if a.observe_position:
+        marl_kwargs["observe_position"] = True
     if a.marl and "max_episode_steps" in kw and training.is_v1(a.env):
         marl_kwargs["max_episode_steps"] = kw.pop("max_episode_steps")
     n_envs = a.n_envs or hyper["n_envs"]
