@@ -6,6 +6,7 @@ committed model folder.
     python -m agents.showcase gif models/disturbance/seed0 --seed 3000 \
         --out models/disturbance/controlled_vs_uncontrolled.gif
     python -m agents.showcase collect runs/dist/ppo/seed0 models/disturbance/seed0
+    python -m agents.showcase response models/disturbance/seed0 --seeds 3000-3029
 """
 from __future__ import annotations
 
@@ -86,6 +87,55 @@ def _stack(frames, labels):
     return np.concatenate([pad[0], gap, pad[1]], axis=1)
 
 
+def patch_response(make_policy, env_kwargs, seeds, window=8):
+    """Does a Disturbance-v1 controller use the state? For each seed, the same start state and
+    draws with and without the patch: the mean action over the regions holding the patch's
+    cells minus that over the other regions, in the ``window`` steps after the onset. A policy
+    that ignores the tissue gives the same number in both runs. Returns per-seed rows
+    ``(seed, with_patch, without_patch)``."""
+    from .evaluation import make_env
+
+    rows = []
+    for seed in seeds:
+        out = []
+        for disturbance in (True, False):
+            env = make_env("vertex_env/Disturbance-v1", {**env_kwargs, "disturbance": disturbance})
+            try:
+                pol = make_policy(env)
+                pol.reset(seed)
+                obs, _ = env.reset(seed=seed)
+                eng = env.unwrapped.engine
+                onset, centre = eng.params[0]["onset"], eng.params[0]["centre"]
+                acts, n, done = [], 0, False
+                while not done and n < onset + window:
+                    a = np.asarray(pol.act(obs), float).reshape(-1)
+                    if n == onset:  # the patch: the cells near the centre at the onset
+                        sim = env.unwrapped.sim
+                        box = np.asarray(sim.tissue.box, float)
+                        d = np.asarray(eng.geoms[0].centre)[:len(sim.tissue.zeta)] - centre
+                        d -= box * np.round(d / box)
+                        cells = np.flatnonzero(np.hypot(d[:, 0], d[:, 1])
+                                               < env.unwrapped.config["patch_radius"])
+                        regions = np.unique(env.unwrapped.region_of_cell[cells])
+                    if n > onset:
+                        acts.append(a)
+                    obs, _, term, trunc, _ = env.step(a.reshape(env.action_space.shape)
+                                                      .astype(np.float32))
+                    done = term or trunc
+                    n += 1
+            finally:
+                env.close()
+            if not acts:
+                out.append(float("nan"))
+                continue
+            acts = np.array(acts)
+            inside = np.zeros(acts.shape[1], bool)
+            inside[regions] = True
+            out.append(float(acts[:, inside].mean() - acts[:, ~inside].mean()))
+        rows.append((int(seed), out[0], out[1]))
+    return rows
+
+
 MODEL_FILES = ("best_model.zip", "best_vecnormalize.pkl", "run_config.json", "evaluations.npz")
 
 
@@ -117,6 +167,11 @@ def main(argv=None):
     g.add_argument("--seed", type=int, default=3000)
     g.add_argument("--bank-seed", type=int, default=2)
     g.add_argument("--out", required=True)
+    r = sub.add_parser("response", help="Disturbance-v1: does the model react to the patch?")
+    r.add_argument("model")
+    r.add_argument("--seeds", default="3000-3029")
+    r.add_argument("--bank-seed", type=int, default=2)
+    r.add_argument("--out", default=None, help="CSV of the per-seed rows")
     k = sub.add_parser("collect")
     k.add_argument("run")
     k.add_argument("dest")
@@ -126,6 +181,26 @@ def main(argv=None):
         print(learning_curves(dirs, a.out, Path(a.runs).name))
     elif a.cmd == "collect":
         print(collect(a.run, a.dest))
+    elif a.cmd == "response":
+        from vertex_env.stats import paired_difference_ci
+
+        from .evaluation import load_run, parse_seeds, sb3_policy
+
+        model, norm, file = load_run(a.model)
+        run = json.loads(file.with_name("run_config.json").read_text())
+        kw = {**run["env_kwargs"], "bank_seed": a.bank_seed}
+        rows = patch_response(sb3_policy(model, "ppo", normalizer=norm), kw, parse_seeds(a.seeds))
+        iv = paired_difference_ci([r[1] for r in rows], [r[2] for r in rows])
+        print(f"patch regions minus the others, mean action over the 8 steps after the onset: "
+              f"with the patch minus without = {iv.estimate:.3f} [{iv.low:.3f}, {iv.high:.3f}] "
+              f"({iv.n} seeds)")
+        if a.out:
+            import csv
+
+            with open(a.out, "w", newline="") as f:
+                w = csv.writer(f)
+                w.writerow(["seed", "with_patch", "without_patch"])
+                w.writerows(rows)
     else:
         from .baselines import ConstantZeta, EnvSpec
         from .evaluation import load_run, sb3_policy
