@@ -131,6 +131,17 @@ def _jsonable(value):
     return value
 
 
+def resolve_policy(name):
+    """An SB3 policy name ("MlpPolicy") as is; a dotted path ("agents.policies.RegionConvPolicy")
+    imported to its class."""
+    if "." not in name:
+        return name
+    import importlib
+
+    module, _, attr = name.rpartition(".")
+    return getattr(importlib.import_module(module), attr)
+
+
 def train_one(a, seed, hyper, kw, out) -> dict:
     """One training seed into ``out``; returns its record (paths, timesteps, test results)."""
     import torch
@@ -190,7 +201,7 @@ def train_one(a, seed, hyper, kw, out) -> dict:
         remaining = max(0, timesteps - model.num_timesteps)
         reset = False
     else:
-        model = cls(hyper["policy"], venv, seed=seed, device=a.device, verbose=a.verbose,
+        model = cls(resolve_policy(hyper["policy"]), venv, seed=seed, device=a.device, verbose=a.verbose,
                     tensorboard_log=str(out / "tb"), **algo_kwargs(a, hyper, n_slots))
         remaining = timesteps
         reset = True

@@ -404,9 +404,11 @@ def main(argv=None):
     if a.references is not None:
         refs = reference_policies(a.references)
     elif a.model:
-        run_dir = Path(a.model[0])
-        refs = reference_policies((run_dir if run_dir.is_dir() else run_dir.parent).parent
-                                  / "references.json")
+        run_dir = Path(a.model[0]).resolve()
+        for folder in list((run_dir if run_dir.is_dir() else run_dir.parent).parents)[:3]:
+            if (folder / "references.json").exists():  # the task folder, models/<task>/
+                refs = reference_policies(folder / "references.json")
+                break
     baselines = a.baselines if a.baselines is not None else ([] if refs else list(BASELINES))
     policies = {name: name for name in baselines}
     policies.update(refs)
@@ -421,7 +423,8 @@ def main(argv=None):
             a.marl = a.marl or run.get("marl", False)
             marl_kwargs = run.get("marl_kwargs", {})
             a.env = run.get("env", a.env)
-        name = file.parent.name if file.stem == "best_model" else f"{file.parent.name}/{file.stem}"
+        name = f"{file.parent.parent.name}/{file.parent.name}" if file.stem == "best_model" \
+            else f"{file.parent.name}/{file.stem}"
         policies[name] = sb3_policy(model, name, normalizer=norm)
         model_names.append(name)
     if a.bank_seed is not None:

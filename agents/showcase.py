@@ -149,9 +149,15 @@ def collect(run_dir, dest):
         shutil.copy2(run_dir / name, dest / name)
     cfg = json.loads((run_dir / "run_config.json").read_text())
     seed = cfg.get("seed", run_dir.name.removeprefix("seed"))
-    env = cfg.get("env")
+    reached = int(np.load(run_dir / "evaluations.npz")["timesteps"][-1])
+    hyper = Path(cfg["hyperparams"].get("source", "agents/hyperparams/ppo.yml")).name
+    argv = cfg.get("argv", [])
+    freq = argv[argv.index("--eval-freq") + 1] if "--eval-freq" in argv else "10000"
     (dest / "retrain.txt").write_text(
-        f"python train.py --env {env} --seeds {seed} --out runs/retrain --eval-freq 50000 "
+        f"# trained to {reached} timesteps (the last validation; the YAML asks "
+        f"{cfg['timesteps']}); the best model on the validation seeds is the one kept\n"
+        f"python train.py --env {cfg['env']} --hyperparams-file agents/hyperparams/{hyper} "
+        f"--seeds {seed} --timesteps {reached} --out runs/retrain --eval-freq {freq} "
         f"--val-episodes 16 --eval-episodes 0\n")
     return dest
 

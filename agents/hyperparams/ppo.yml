@@ -83,3 +83,7 @@ vertex_env/Disturbance-v1:
   policy_kwargs: "dict(log_std_init=-0.5, net_arch=[64, 64])"
   env_kwargs:
     flat: true
+
+# The same task with a policy that has the tissue's symmetry (agents/policies.py): periodic
+# convolutions over the grids, one shared rule per region for the actor. Use with
+# --hyperparams-file agents/hyperparams/ppo_conv.yml (the id's entry there).
