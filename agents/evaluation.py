@@ -263,8 +263,10 @@ def paired_table(results, references, measure="return", digits=2) -> str:
     policy against each of ``references``."""
     lines = [f"| difference of {measure} (paired by seed) | mean [95% CI] | seeds | CI above 0 |",
              "|---|---|---|---|"]
-    for ref in references:
+    for k, ref in enumerate(references):
         for name, iv in paired_differences(results, ref, measure).items():
+            if name in references[:k]:
+                continue  # that pair is a row already, the other way round
             lines.append(f"| {name} - {ref} | {iv.estimate:.{digits}f} [{iv.low:.{digits}f}, "
                          f"{iv.high:.{digits}f}] | {iv.n} | {'yes' if iv.low > 0 else 'no'} |")
     return "\n".join(lines) + "\n"

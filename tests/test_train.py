@@ -63,7 +63,7 @@ def test_ppo_several_seeds_native_vec_env_then_evaluate_and_resume(tmp_path):
     assert path.name == "best_model.zip" and norm is not None and norm.obs_rms.count > 100
     results = ev.main(["--model", str(out / "seed0"), "--episodes", "2", "--bank-seed", "2",
                        "--baselines", "constant"])
-    assert [r.policy for r in results] == ["constant", "seed0/best_model"]
+    assert [r.policy for r in results] == ["constant", "ppo/seed0"]  # run folder / seed
 
     ckpt = out / "seed0" / "checkpoints" / "ppo_128_steps.zip"
     again = train.main(["--env", "vertex_env/Nematic-v1", "--seed", "0", "--timesteps", "384",
