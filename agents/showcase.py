@@ -3,8 +3,8 @@ side-by-side GIF of a controlled and an uncontrolled episode from the same start
 committed model folder.
 
     python -m agents.showcase curves runs/dist/ppo --out models/disturbance/learning_curves.png
-    python -m agents.showcase gif models/disturbance/seed0 --seed 3000 \
-        --out models/disturbance/controlled_vs_uncontrolled.gif
+    python -m agents.showcase gif models/disturbance --controller feedback --seed 3000 \
+        --out models/disturbance/feedback_vs_uncontrolled.gif   # or a model folder
     python -m agents.showcase collect runs/dist/ppo/seed0 models/disturbance/seed0
     python -m agents.showcase response models/disturbance/seed0 --seeds 3000-3029
 """
@@ -169,7 +169,9 @@ def main(argv=None):
     c.add_argument("runs", help="folder of seed<k> run folders")
     c.add_argument("--out", required=True)
     g = sub.add_parser("gif")
-    g.add_argument("model", help="a model folder (models/<task>/seed<k>)")
+    g.add_argument("model", help="a model folder (models/<task>/<run>/seed<k>), or a task "
+                                 "folder with references.json and --controller feedback")
+    g.add_argument("--controller", choices=("model", "feedback"), default="model")
     g.add_argument("--seed", type=int, default=3000)
     g.add_argument("--bank-seed", type=int, default=2)
     g.add_argument("--out", required=True)
@@ -209,13 +211,20 @@ def main(argv=None):
                 w.writerows(rows)
     else:
         from .baselines import ConstantZeta, EnvSpec
+        from .controllers import reference_policies
         from .evaluation import load_run, sb3_policy
 
-        model, norm, file = load_run(a.model)
-        run = json.loads(file.with_name("run_config.json").read_text())
-        kw = {**run["env_kwargs"], "bank_seed": a.bank_seed}
-        print(side_by_side_gif(run["env"], kw, sb3_policy(model, "ppo", normalizer=norm),
-                               lambda env: ConstantZeta(EnvSpec.of(env)), a.seed, a.out))
+        if a.controller == "feedback":
+            refs = json.loads((Path(a.model) / "references.json").read_text())
+            env_id, kw = refs["task"], {"bank_seed": a.bank_seed}
+            left = reference_policies(Path(a.model) / "references.json")["feedback"]
+        else:
+            model, norm, file = load_run(a.model)
+            run = json.loads(file.with_name("run_config.json").read_text())
+            env_id, kw = run["env"], {**run["env_kwargs"], "bank_seed": a.bank_seed}
+            left = sb3_policy(model, "ppo", normalizer=norm)
+        print(side_by_side_gif(env_id, kw, left, lambda env: ConstantZeta(EnvSpec.of(env)),
+                               a.seed, a.out))
 
 
 if __name__ == "__main__":

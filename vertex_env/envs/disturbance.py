@@ -150,3 +150,8 @@ class DisturbanceEnvV1(NematicEnvV1):
         return {"disturbance_on": p["cells"] is not None, "onset_step": p["onset"],
                 "patch_centre": p["centre"].copy(),
                 "patch_cells": 0 if p["cells"] is None else len(p["cells"])}
+
+    def render_target(self):
+        """The patch's centre once it is on (the frames show it; the observation does not)."""
+        p = self.engine.params[0]
+        return None if p is None or p["cells"] is None else p["centre"]
