@@ -71,6 +71,10 @@ def parse_args(argv=None):
     p.add_argument("--eval-episodes", type=int, default=10,
                    help="test episodes at the end (0: no test)")
     p.add_argument("--eval-seed", type=int, default=1000, help="first test seed")
+    p.add_argument("--imitate", default=None, metavar="JSON",
+                   help="a task's references.json: clone its feedback controller before RL "
+                        "(agents.imitation)")
+    p.add_argument("--imitate-episodes", type=int, default=200)
     p.add_argument("--resume", default=None, metavar="PATH", help="checkpoint (.zip) to resume")
     p.add_argument("--device", default="cpu")
     p.add_argument("--torch-threads", type=int, default=1)
@@ -205,6 +209,18 @@ def train_one(a, seed, hyper, kw, out) -> dict:
                     tensorboard_log=str(out / "tb"), **algo_kwargs(a, hyper, n_slots))
         remaining = timesteps
         reset = True
+        if a.imitate:
+            from agents import imitation
+            from agents.controllers import reference_policies
+
+            expert = reference_policies(a.imitate)["feedback"]
+            obs, acts = imitation.expert_data(a.env, train_kw, expert, a.imitate_episodes,
+                                              10_000 * (seed + 1))
+            record["imitation"] = {"references": a.imitate, "episodes": a.imitate_episodes,
+                                   **imitation.pretrain(model, obs, acts, seed=seed)}
+            (out / "run_config.json").write_text(json.dumps(record, indent=2, default=str))
+            if a.verbose:
+                print("imitation:", record["imitation"])
     callbacks = [CheckpointCallback(max(1, a.checkpoint_freq // n_slots), str(out / "checkpoints"),
                                     name_prefix=a.algo, save_replay_buffer=a.algo == "sac",
                                     save_vecnormalize=True),

@@ -1,0 +1,72 @@
+"""Start PPO from a demonstration: behaviour cloning of a hand-written controller, then RL.
+
+``train.py --imitate models/disturbance/references.json --imitate-episodes 200`` plays the
+task's feedback controller (chosen on validation seeds) on start states of the training bank,
+sets the ``VecNormalize`` statistics from what it saw, fits the policy's mean action to the
+controller's actions (mean squared error), sets the policy's spread to ``log_std``, and then
+lets PPO continue from there. Why: PPO from scratch (3 seeds, 2.5e5 steps) never learned to
+react to the hidden patch (``docs/control.md``); a demonstration puts it where that reaction
+is already made, and RL can then improve on it or not, which the evaluation shows.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def expert_data(env_id, env_kwargs, make_expert, episodes, seed):
+    """(observations (N, D), actions (N, A)) of ``episodes`` episodes of ``make_expert(env)``
+    from ``reset(seed=seed + k)`` (flat observations)."""
+    from .evaluation import make_env
+
+    env = make_env(env_id, {**env_kwargs, "flat": True})
+    obs_all, act_all = [], []
+    try:
+        expert = make_expert(env)
+        for k in range(episodes):
+            expert.reset(seed + k)
+            obs, _ = env.reset(seed=seed + k)
+            done = False
+            while not done:
+                a = np.asarray(expert.act(obs), np.float32)
+                obs_all.append(obs.copy())
+                act_all.append(a.reshape(-1))
+                obs, _, term, trunc, _ = env.step(a)
+                done = term or trunc
+    finally:
+        env.close()
+    return np.array(obs_all, np.float32), np.array(act_all, np.float32)
+
+
+def pretrain(model, obs, acts, epochs=20, batch_size=256, lr=1e-3, log_std=-1.5, seed=0):
+    """Fit ``model.policy``'s mean action to ``acts`` on ``obs`` (normalised as the model's
+    ``VecNormalize`` will, whose statistics are set from ``obs``); returns the final mean
+    squared error and the fraction of actions whose sign it matches."""
+    import torch
+
+    norm = model.get_vec_normalize_env()
+    x = obs
+    if norm is not None:
+        norm.obs_rms.mean = obs.mean(axis=0).astype(np.float64)
+        norm.obs_rms.var = obs.var(axis=0).astype(np.float64)
+        norm.obs_rms.count = float(len(obs))
+        x = norm.normalize_obs(obs)
+    policy = model.policy
+    dev = policy.device
+    X = torch.as_tensor(x, dtype=torch.float32, device=dev)
+    Y = torch.as_tensor(acts, dtype=torch.float32, device=dev)
+    opt = torch.optim.Adam(policy.parameters(), lr=lr)
+    gen = torch.Generator().manual_seed(seed)
+    for _ in range(epochs):
+        for idx in torch.randperm(len(X), generator=gen).split(batch_size):
+            mean = policy.get_distribution(X[idx]).distribution.mean
+            loss = ((mean - Y[idx]) ** 2).mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+    with torch.no_grad():
+        mean = policy.get_distribution(X).distribution.mean
+        mse = float(((mean - Y) ** 2).mean())
+        agree = float((torch.sign(mean) == torch.sign(Y)).float().mean())
+        if hasattr(policy, "log_std"):
+            policy.log_std.fill_(log_std)
+    return {"mse": mse, "sign_agreement": agree, "samples": int(len(X))}
