@@ -150,15 +150,14 @@ def collect(run_dir, dest):
     cfg = json.loads((run_dir / "run_config.json").read_text())
     seed = cfg.get("seed", run_dir.name.removeprefix("seed"))
     reached = int(np.load(run_dir / "evaluations.npz")["timesteps"][-1])
-    hyper = Path(cfg["hyperparams"].get("source", "agents/hyperparams/ppo.yml")).name
-    argv = cfg.get("argv", [])
-    freq = argv[argv.index("--eval-freq") + 1] if "--eval-freq" in argv else "10000"
+    argv = list(cfg.get("argv", []))
+    if "--out" in argv:
+        argv[argv.index("--out") + 1] = "runs/retrain"
     (dest / "retrain.txt").write_text(
-        f"# trained to {reached} timesteps (the last validation; the YAML asks "
-        f"{cfg['timesteps']}); the best model on the validation seeds is the one kept\n"
-        f"python train.py --env {cfg['env']} --hyperparams-file agents/hyperparams/{hyper} "
-        f"--seeds {seed} --timesteps {reached} --out runs/retrain --eval-freq {freq} "
-        f"--val-episodes 16 --eval-episodes 0\n")
+        f"# seed {seed}: the command it was trained with (--out changed); it reached {reached} "
+        f"timesteps at its last validation (the run asked {cfg['timesteps']}; runs stopped "
+        f"early were stopped by hand). The model kept is the best on the validation seeds.\n"
+        f"python train.py {' '.join(argv)}\n")
     return dest
 
 
