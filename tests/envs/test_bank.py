@@ -60,3 +60,33 @@ def test_restore_in_place_equals_a_copy():
     assert dst.t1_count == len(dst.t1_events) > 0
     with pytest.raises(ValueError, match="same tissue size"):
         dst.restore(ve.Simulation(ve.Scene(nx=10, ny=10)))
+
+
+def test_bank_replaces_a_state_whose_warm_up_fails(monkeypatch):
+    """A lattice that folds during the warm-up is replaced by the next spare seed (the default
+    16 x 16 bank of the paper's scene has one such state under crossings='raise')."""
+    import vertex_env.batch as batch_mod
+    from vertex_env import Scene
+    from vertex_env.envs.bank import make_states, state_seeds
+    from vertex_env.simulation import NumericalInstabilityError
+
+    real = batch_mod.SimulationBatch
+    calls = []
+
+    class FailsOnce(real):
+        def step(self, n):
+            status = super().step(n)
+            if not calls:  # the first call: replica 1 "fails"
+                self.errors[1] = NumericalInstabilityError("fold", time=0.1, step=2,
+                                                           reason="crossing")
+            calls.append(len(self.sims) if hasattr(self, "sims") else None)
+            return status
+
+    monkeypatch.setattr(batch_mod, "SimulationBatch", FailsOnce)
+    scene = Scene(nx=6, ny=6, dt=0.05)
+    with pytest.warns(RuntimeWarning, match="replaced"):
+        sims = make_states(scene, 0.5, 3, bank_seed=7)
+    seeds = state_seeds(7, 3)
+    got = [s.scene.seed for s in sims]
+    assert got[0] == seeds[0] and got[2] == seeds[2] and got[1] != seeds[1]
+    assert len(calls) == 2 and all(s.t == pytest.approx(0.5) for s in sims)

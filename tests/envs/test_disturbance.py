@@ -100,3 +100,4 @@ def test_elongation_rate_is_the_change_of_the_grid():
                                       np.clip(now["elongation"] - prev["elongation"], -1, 1))
     assert np.abs(steps[-1][0]["elongation_rate"]).max() > 0
     assert "elongation_rate" not in make(observe_rate=False).observation_space.spaces
+

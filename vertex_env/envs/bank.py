@@ -84,8 +84,6 @@ def bank_key(scene: Scene, warmup: float, size: int, bank_seed: int) -> str:
 
 def make_states(scene: Scene, warmup: float, size: int, bank_seed: int) -> list:
     """The states of a bank, made now (no cache): ``size`` simulations advanced ``warmup``."""
-    from ..batch import SimulationBatch
-
     seeds = state_seeds(bank_seed, size)
     base = scene.replace(threads=1)
     sims = [Simulation(base.replace(seed=int(s))) for s in seeds]
@@ -97,16 +95,48 @@ def make_states(scene: Scene, warmup: float, size: int, bank_seed: int) -> list:
             for sim in sims:
                 sim.run(warmup)
         else:
-            batch = SimulationBatch(sims)
-            batch.step(n)
-            for b, exc in sorted(batch.errors.items()):
-                raise NumericalInstabilityError(
-                    f"making start state {b} (lattice seed {int(seeds[b])}) of the bank: {exc}",
-                    time=exc.time, step=exc.step, reason=exc.reason, cells=exc.cells,
-                    junctions=exc.junctions) from exc
+            _warm_up(sims, seeds, base, n, bank_seed)
     if scene.threads != 1:
         sims = [s.copy(s.scene.replace(threads=scene.threads)) for s in sims]
     return sims
+
+
+def _warm_up(sims, seeds, base, n, bank_seed):
+    """Advance every state ``n`` steps; a state whose warm-up fails (its tissue left the regime
+    the scene's rules describe) is replaced by a lattice of the next spare seed (the stream
+    ``default_rng([bank_seed, 1])``, apart from the bank's own seeds), at most ``len(sims)``
+    times in all; the replacements are reported in a warning. A bank whose states all warm up
+    is the same as without this rule."""
+    import warnings
+
+    from ..batch import SimulationBatch
+
+    spare = np.random.default_rng([int(bank_seed), 1]).integers(0, 2**31 - 1, len(sims))
+    todo, used, replaced = list(range(len(sims))), 0, []
+    while todo:
+        batch = SimulationBatch([sims[i] for i in todo])
+        batch.step(n)
+        failed = sorted(batch.errors)
+        if not failed:
+            break
+        if used + len(failed) > len(spare):
+            b, exc = failed[0], batch.errors[failed[0]]
+            raise NumericalInstabilityError(
+                f"making start state {todo[b]} (lattice seed {int(seeds[todo[b]])}) of the bank: "
+                f"{exc} ({used} states replaced already)", time=exc.time, step=exc.step,
+                reason=exc.reason, cells=exc.cells, junctions=exc.junctions)
+        redo = []
+        for b in failed:
+            i = todo[b]
+            replaced.append((i, int(seeds[i]), int(spare[used]), batch.errors[b].reason))
+            seeds[i] = spare[used]
+            sims[i] = Simulation(base.replace(seed=int(spare[used])))
+            used += 1
+            redo.append(i)
+        todo = redo
+    if replaced:
+        warnings.warn("bank: start states whose warm-up failed were replaced (state, old "
+                      f"lattice seed, new lattice seed, reason): {replaced}", RuntimeWarning)
 
 
 class StartBank:
