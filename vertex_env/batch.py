@@ -10,16 +10,17 @@ sits out further steps.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 from numba.typed import List
 
 from . import parameters as P
+from ._jit import parallel_kernel
 from .scene import Scene
 from .simulation import Simulation
 from .stepper import advance
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@parallel_kernel
 def advance_batch(tissues, geoms, works, params, flags, active, nsteps, t_end, out):
     """Advance every active replica; ``out[b] = (status, steps committed)``."""
     n = np.int64(len(tissues))

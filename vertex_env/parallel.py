@@ -16,7 +16,9 @@ of numba threads around each call; batches of replicas run the serial passes (th
 parallel over replicas instead).
 """
 import numpy as np
-from numba import njit, prange
+from numba import prange
+
+from vertex_env._jit import kernel, parallel_kernel
 
 from .effects import SHAPE_TENSION, shape_tension
 from .effects.compose import cell_terms, junction_pushes
@@ -24,9 +26,9 @@ from .geometry import cell_geometry, cells_geometry, junction_block, junction_ge
 from .parameters import OK
 from .t1 import insert_by_length, scan_candidates
 
-parallel_kernel = njit(cache=True, parallel=True, error_model="numpy")
 MAX_CHUNKS = 256  # size of Work.chunk_counts
-kernel = njit(cache=True, error_model="numpy")
+
+
 @kernel
 def chunk_bounds(n, k, chunks):
     return (k * n) // chunks, ((k + 1) * n) // chunks
