@@ -1,8 +1,10 @@
 """Time integrators. They move positions and tensions with rates from ``effects.compose``;
-they know nothing of the model. Topology events (wrap, T1) happen between steps, never inside.
+they know nothing of the model, and reach geometry and rates through ``passes`` (serial or
+threaded, as ``chunks`` says). Topology events (wrap, T1) happen between steps, never inside.
 
 - ``euler``: the paper's first-order scheme, r += dt F(r, gamma), gamma += dt rate, keeping
-  the state it overwrites (for roll-back); with ``Scene.threads`` > 1 the same loops in chunks.
+  the state it overwrites (for roll-back): ``motion.euler_update``, run by the step loop;
+  with ``Scene.threads`` > 1 the same loops in chunks.
 - ``heun`` (2nd order), ``rk4`` (classical 4th order): explicit Runge-Kutta from a Butcher
   table; the tension ODE goes through the same stages as the positions.
 - ``adaptive``: Bogacki-Shampine 3(2) with error control; a step is accepted when the max-norm
@@ -11,17 +13,16 @@ they know nothing of the model. Topology events (wrap, T1) happen between steps,
 """
 import numpy as np
 
-from vertex_env._jit import inline_kernel, kernel
+from vertex_env._jit import kernel
 
-from . import parallel
-from .effects.compose import evaluate_rates, geometry
 from .mesh.halfedge import COUNTER_STEP
+from .motion import NEEDS_WRAP
 from .parameters import DT, OK, STEP_UNDERFLOW, TOLERANCE
+from .passes import evaluate_rates, geometry
 
 INTEGRATORS = ("euler", "heun", "rk4", "adaptive")
 EULER, HEUN, RK4, ADAPTIVE = range(4)
 ORDER = {"euler": 1, "heun": 2, "rk4": 4, "adaptive": 3}
-NEEDS_WRAP = 0  # index into Work.status
 MAX_STAGES = 4
 
 # Butcher tables, padded to 4 columns: row i < s gives stage i from the rates of stages m < i,
@@ -32,35 +33,6 @@ RK4_A = np.array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.5, 0, 0], [0, 0, 1.0, 0],
                   [1 / 6, 1 / 3, 1 / 3, 1 / 6]])
 BS3_A = np.array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.75, 0, 0], [2 / 9, 1 / 3, 4 / 9, 0]])
 BS3_E = np.array([2 / 9 - 7 / 24, 1 / 3 - 1 / 4, 4 / 9 - 1 / 3, -1 / 8])
-
-
-@inline_kernel
-def euler_update(tissue, work, params):
-    """r += dt F, gamma += dt rate, keeping the old state for roll-back."""
-    dt = params[DT]
-    outside = parallel.move_vertices(tissue.pos, work.pos_prev, work.force, dt, tissue.box[0],
-                                     tissue.box[1])
-    parallel.move_tensions(tissue.tension, work.tension_prev, work.tension_rate, dt)
-    finish_euler(tissue, work, dt, outside)
-
-
-@inline_kernel
-def finish_euler(tissue, work, dt, outside):
-    work.saved[0] = tissue.clock[0]
-    work.saved[1] = tissue.counters[COUNTER_STEP]
-    tissue.clock[0] += dt
-    tissue.counters[COUNTER_STEP] += 1
-    work.status[NEEDS_WRAP] = 1 if outside > 0 else 0
-
-
-@kernel
-def euler_update_threaded(tissue, work, params, chunks):
-    """``euler_update`` on threads (``Scene.threads`` > 1): the same arithmetic, same result."""
-    dt = params[DT]
-    outside = parallel.euler_moves(tissue.pos, work.pos_prev, work.force, tissue.tension,
-                                   work.tension_prev, work.tension_rate, dt, tissue.box[0],
-                                   tissue.box[1], parallel.n_chunks(tissue.pos.shape[0], chunks))
-    finish_euler(tissue, work, dt, outside)
 
 
 @kernel

@@ -2,7 +2,7 @@
 
 Every pass splits its elements into contiguous chunks, one or more per thread, and runs the
 serial kernel's own loop (``geometry.junction_block``, ``geometry.cells_geometry``,
-``compose.cell_terms``, ``move_vertices``) on each, given slices so that its loop starts at 0: the same code computes every number, so the results cannot
+``compose.cell_terms``, ``motion.move_vertices``) on each, given slices so that its loop starts at 0: the same code computes every number, so the results cannot
 differ. The one pass that sums into shared entries, the vertex forces, becomes a gather: each
 junction stores its two pushes (``compose.junction_pushes``), then each vertex adds those of its
 own junctions in increasing junction order (the sorted rows of ``Geometry.vertex_fans``), the
@@ -11,7 +11,10 @@ Failures are only counted here; when one is found the serial pass is rerun, so t
 the offender it names are those of a serial run.
 
 The T1 phase changes topology serially, in a fixed order; only its scan for candidates runs
-on threads (``scan_chunks``). ``Simulation`` sets the number
+on threads (``scan_chunks``, in ``t1_apply``).
+
+A layer above the physics: it imports geometry, the effects, T1 and the Euler block kernels and
+none of them imports it; ``passes`` chooses between it and the serial kernels. ``Simulation`` sets the number
 of numba threads around each call; batches of replicas run the serial passes (they are
 parallel over replicas instead).
 """
@@ -20,10 +23,12 @@ from numba import prange
 
 from vertex_env._jit import kernel, parallel_kernel
 
+from . import t1
 from .effects import SHAPE_TENSION, shape_tension
 from .effects.compose import cell_terms, junction_pushes
 from .geometry import cell_geometry, cells_geometry, junction_block, junction_geometry
-from .parameters import OK
+from .motion import finish_euler, move_tensions, move_vertices
+from .parameters import DT, L0, OK
 from .t1 import insert_by_length, scan_candidates
 
 MAX_CHUNKS = 256  # size of Work.chunk_counts
@@ -170,7 +175,7 @@ def scan_chunks(alive, lengths, prev_length, l0, lists, counts, cand, chunks, ti
 
 @kernel
 def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate, chunks):
-    """``compose.evaluate_rates`` on threads (the caller keeps the call counters)."""
+    """``compose.evaluate_rates`` on threads (the caller counts the calls, ``compose.count_rates``)."""
     use_tension = (flags & SHAPE_TENSION) != 0
     cell_term_chunks(tissue, geom, work, params, flags, chunks)
     inv_tau = shape_tension.rate_constant(params) if use_tension else 0.0
@@ -189,34 +194,6 @@ def count_non_finite(values):
     return bad
 
 
-@kernel
-def move_vertices(pos, prev, force, dt, lx, ly):
-    """pos += dt force over a block of vertices, keeping the old positions; returns how many
-    left the box. The serial Euler step runs it on all vertices, the threaded one on slices."""
-    outside = 0
-    for v in range(pos.shape[0]):
-        x = pos[v, 0]
-        y = pos[v, 1]
-        prev[v, 0] = x
-        prev[v, 1] = y
-        x += dt * force[v, 0]
-        y += dt * force[v, 1]
-        pos[v, 0] = x
-        pos[v, 1] = y
-        if not (0.0 <= x < lx and 0.0 <= y < ly):
-            outside += 1
-    return outside
-
-
-@kernel
-def move_tensions(tension, tension_prev, rate, dt):
-    """gamma += dt rate over a block of junctions, keeping the old tensions."""
-    for j in range(tension.shape[0]):
-        g = tension[j]
-        tension_prev[j] = g
-        tension[j] = g + dt * rate[j]
-
-
 @parallel_kernel
 def euler_moves(pos, prev, force, tension, tension_prev, rate, dt, lx, ly, chunks):
     """Both Euler moves in one threaded region; returns how many vertices left the box."""
@@ -229,3 +206,25 @@ def euler_moves(pos, prev, force, tension, tension_prev, rate, dt, lx, ly, chunk
         lo, hi = chunk_bounds(nj, k, chunks)
         move_tensions(tension[lo:hi], tension_prev[lo:hi], rate[lo:hi], dt)
     return outside
+
+
+@kernel
+def euler_update(tissue, work, params, chunks):
+    """``motion.euler_update`` on threads: the same arithmetic, same result."""
+    dt = params[DT]
+    outside = euler_moves(tissue.pos, work.pos_prev, work.force, tissue.tension,
+                          work.tension_prev, work.tension_rate, dt, tissue.box[0],
+                          tissue.box[1], n_chunks(tissue.pos.shape[0], chunks))
+    finish_euler(tissue, work, dt, outside)
+
+
+@kernel
+def t1_apply(tissue, geom, work, params, pos, chunks):
+    """``t1.apply`` with the candidate scan on threads (``scan_chunks``, the same list)."""
+    changes = t1.resolve_due(tissue, geom, work, params, pos)
+    if changes < 0:
+        return -1
+    n = scan_chunks(tissue.junction_alive, geom.length, tissue.prev_length, params[L0],
+                    work.chunk_candidates, work.chunk_counts, work.candidates,
+                    n_chunks(tissue.junction_alive.shape[0], chunks), tissue)
+    return changes + t1.merge_candidates(tissue, geom, work, params, n)

@@ -26,13 +26,12 @@ from collections import namedtuple
 import numpy as np
 from vertex_env._jit import inline_kernel, kernel
 
-from . import t1
-from . import parallel
 from .effects import N_CALL_COUNTERS, NEED_SHAPE, SHAPE_TENSION, T1
-from .effects.compose import evaluate_rates, geometry
 from .geometry import rebuild_cell_row, refresh_after_events, refresh_fan_rows
-from .integrators import (ADAPTIVE, EULER, MAX_STAGES, NEEDS_WRAP, adaptive_update, euler_update,
-                          euler_update_threaded, fixed_rk_update)
+from .integrators import ADAPTIVE, EULER, MAX_STAGES, adaptive_update, fixed_rk_update
+from .motion import NEEDS_WRAP
+from .parallel import MAX_CHUNKS
+from .passes import euler_update, evaluate_rates, first_non_finite_tension, geometry, t1_apply
 from .mesh.halfedge import COUNTER_EVENTS, COUNTER_STEP, wrap_vertices
 from .mesh.simplicity import self_intersecting_cells
 from .parameters import (ALLOW, BAD_TENSION, BAD_TOPOLOGY, CROSSING, CROSSINGS, INTEGRATOR_SHIFT,
@@ -63,7 +62,7 @@ def allocate_work(nv: int, nj: int, nc: int, threaded: bool = False) -> Work:
         stage_pos=np.zeros((nv, 2)), stage_tension=np.zeros(nj),
         k_pos=np.zeros((MAX_STAGES, nv, 2)), k_tension=np.zeros((MAX_STAGES, nj)),
         chunk_candidates=np.zeros(nj * t, np.int64),
-        chunk_counts=np.zeros(parallel.MAX_CHUNKS * t, np.int64),
+        chunk_counts=np.zeros(MAX_CHUNKS * t, np.int64),
     )
 
 
@@ -72,24 +71,12 @@ def validate(tissue, geom, work, params, flags, chunks):
     """Geometry of the current positions; non-OK status if the state is broken."""
     status = geometry(tissue, tissue.pos, geom, work, params, flags, chunks)
     if status == OK and (flags & SHAPE_TENSION):
-        if chunks is not None and parallel.count_non_finite(tissue.tension) == 0:
-            return status
-        j = first_non_finite(tissue.tension)
+        j = first_non_finite_tension(tissue.tension, chunks)
         if j >= 0:
             geom.diag[0] = BAD_TENSION
             geom.diag[1] = j
             return BAD_TENSION
     return status
-
-
-@kernel
-def first_non_finite(values):
-    """Index of the first NaN or inf in ``values``, or -1 (a plain array: the loop reads no
-    tuple field, which made this scan cost 8 us of a 107 us step at 32x32)."""
-    for j in range(values.shape[0]):
-        if not np.isfinite(values[j]):
-            return j
-    return -1
 
 
 @kernel
@@ -117,7 +104,8 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end, chunks):
     schemes take whole steps and ignore it). Returns (status, steps committed).
 
     ``chunks``: None for the serial passes, or the number of pieces the threaded passes cut
-    each loop into (``Scene.threads`` > 1; ``parallel``). Same results either way."""
+    each loop into (``Scene.threads`` > 1; ``parallel``), chosen in ``passes``. Same results
+    either way."""
     scheme = (flags >> INTEGRATOR_SHIFT) & 15
     log_limit = tissue.events.shape[0] - tissue.pos.shape[0] - 1
     done = 0
@@ -134,10 +122,7 @@ def advance(tissue, geom, work, params, flags, nsteps, t_end, chunks):
         if scheme == EULER:
             evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.force,
                            work.tension_rate, chunks)
-            if chunks is not None:
-                euler_update_threaded(tissue, work, params, chunks)
-            else:
-                euler_update(tissue, work, params)
+            euler_update(tissue, work, params, chunks)
         else:
             evaluate_rates(tissue, geom, work, params, flags, tissue.tension, work.k_pos[0],
                            work.k_tension[0], chunks)
@@ -187,7 +172,7 @@ def t1_phase(tissue, geom, work, params, flags, chunks):
     status."""
     if flags & T1:
         first_event = tissue.counters[COUNTER_EVENTS]
-        changes = t1.apply(tissue, geom, work, params, tissue.pos, chunks)
+        changes = t1_apply(tissue, geom, work, params, tissue.pos, chunks)
         if changes < 0:
             return BAD_TOPOLOGY
         if changes > 0:

@@ -380,14 +380,13 @@ def add_folded_vertices(tissue, geom, cand, n):
 
 
 @kernel
-def apply(tissue, geom, work, params, pos, chunks):
-    """One T1 phase at the current time; returns the number of topology changes, or -1.
-    ``chunks`` not None: scan for candidates on threads (``parallel.scan_chunks``, same list)."""
+def resolve_due(tissue, geom, work, params, pos):
+    """Step 1 of a T1 phase: resolve the four-fold vertices whose hold is over (half a step of
+    slack against round-off). Returns the number resolved, or -1."""
     t = tissue.clock[0]
     step = tissue.counters[COUNTER_STEP]
     touched = work.touched
     changes = 0
-    # 1. resolve four-fold vertices whose hold is over (half a step of slack against round-off)
     slack = 0.5 * params[DT]
     i = 0
     while i < tissue.counters[COUNTER_HOLDS]:
@@ -403,26 +402,36 @@ def apply(tissue, geom, work, params, pos, chunks):
             w = tissue.he_origin[2 * k + 1]
             touched[v] = step
             touched[w] = step
-            # the candidate scan below needs the new lengths around the split vertex
+            # the candidate scan needs the new lengths around the split vertex
             refresh_around_vertex(tissue, pos, geom, v, params[MAX_EDGE])
             refresh_around_vertex(tissue, pos, geom, w, params[MAX_EDGE])
             changes += 1
         else:
             i += 1
-    # 2. candidates: short and shrinking; every live junction remembers its length
+    return changes
+
+
+@kernel
+def scan(tissue, geom, work, params):
+    """Step 2: the candidates (short and shrinking) into ``work.candidates``, sorted; every
+    live junction remembers its length. Returns their number. (``parallel.scan_chunks`` is
+    the threaded twin: the same list.)"""
+    return scan_candidates(tissue.junction_alive, geom.length, tissue.prev_length, params[L0],
+                           work.candidates, tissue, 0)
+
+
+@kernel
+def merge_candidates(tissue, geom, work, params, n):
+    """Step 3: merge the ``n`` sorted candidates of ``work.candidates`` shortest first (with the
+    folded vertices of the ``collapse`` crossing policy); counts one T1 phase. Returns the
+    number merged."""
     work.calls[CALL_T1_SCAN] += 1
-    l0 = params[L0]
-    if chunks is not None:
-        n = parallel.scan_chunks(tissue.junction_alive, geom.length, tissue.prev_length, l0,
-                                 work.chunk_candidates, work.chunk_counts, work.candidates,
-                                 parallel.n_chunks(tissue.junction_alive.shape[0], chunks), tissue)
-    else:
-        n = scan_candidates(tissue.junction_alive, geom.length, tissue.prev_length, l0,
-                            work.candidates, tissue, 0)
+    step = tissue.counters[COUNTER_STEP]
+    touched = work.touched
     cand = work.candidates
     if params[CROSSINGS] == COLLAPSE:
         n = add_folded_vertices(tissue, geom, cand, n)
-    # 3. merge shortest first
+    changes = 0
     for m in range(n):
         j = cand[m]
         if not candidate_ok(tissue, geom, touched, step, j):
@@ -435,4 +444,12 @@ def apply(tissue, geom, work, params, pos, chunks):
     return changes
 
 
-from . import parallel  # noqa: E402  (its scan builds on scan_candidates above)
+@kernel
+def apply(tissue, geom, work, params, pos):
+    """One T1 phase at the current time (serial); returns the number of topology changes, or
+    -1. The threaded phase (``parallel.t1_apply``) runs the same three steps."""
+    changes = resolve_due(tissue, geom, work, params, pos)
+    if changes < 0:
+        return -1
+    n = scan(tissue, geom, work, params)
+    return changes + merge_candidates(tissue, geom, work, params, n)

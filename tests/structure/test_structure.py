@@ -6,12 +6,9 @@ import pytest
 
 from package_graph import cycles, import_graph, private_uses
 
-# Import edges that close a cycle, in the core (issue 12, threads as a layer): compose.py and
-# t1.py import parallel.py at their bottom, parallel.py imports both at its top.
-KNOWN_CYCLE_EDGES = {
-    ("vertex_env.effects.compose", "vertex_env.parallel"),
-    ("vertex_env.t1", "vertex_env.parallel"),
-}
+# Import edges that close a cycle (none since threads became a layer above the physics:
+# parallel.py imports compose.py and t1.py, neither imports it).
+KNOWN_CYCLE_EDGES = set()
 
 # (module, source text) of reads of another module's underscore names, in files other
 # branches own. The fix is a public hook on the owning class or module.
@@ -57,7 +54,26 @@ def test_no_import_cycle(graph):
         assert b in graph.get(a, ()), f"{a} no longer imports {b}: drop it from the allowlist"
     pruned = {m: {t for t in ts if (m, t) not in KNOWN_CYCLE_EDGES} for m, ts in graph.items()}
     assert cycles(pruned) == []
-    assert cycles(graph) != [], "the allowlisted cycle is gone: empty KNOWN_CYCLE_EDGES"
+    if KNOWN_CYCLE_EDGES:
+        assert cycles(graph) != [], "the allowlisted cycle is gone: empty KNOWN_CYCLE_EDGES"
+
+
+def test_threads_are_a_layer_above_the_physics(graph):
+    # geometry, the effects, T1 and the Euler block kernels never reach the threaded passes,
+    # directly or through another module; only the chooser (passes) and the loop above it do
+    def reach(m, seen):
+        for t in graph.get(m, ()):
+            if t not in seen:
+                seen.add(t)
+                reach(t, seen)
+        return seen
+
+    physics = ["vertex_env.geometry", "vertex_env.t1", "vertex_env.motion",
+               "vertex_env.effects.compose", "vertex_env.mesh.topology"]
+    for m in physics:
+        assert "vertex_env.parallel" not in reach(m, set()), m
+    assert "vertex_env.parallel" in graph["vertex_env.passes"]
+    assert {"vertex_env.effects.compose", "vertex_env.t1"} <= graph["vertex_env.parallel"]
 
 
 def test_no_module_reads_another_modules_private_names():

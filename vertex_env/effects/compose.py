@@ -1,4 +1,6 @@
 """The rate function the integrators call: geometry, then exactly the effects a scene names.
+Serial, and knows nothing of threads: ``parallel`` runs the block kernels below (``cell_terms``,
+``junction_pushes``) on threads, and ``passes`` chooses between the two.
 
 ``evaluate_rates`` asks each enabled cell term for (de/da, de/dp) per cell, then turns them and
 the junction tensions of the coupling into vertex forces in one scatter pass over the junctions,
@@ -14,15 +16,19 @@ from . import (AREA, CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSI
 
 
 @inline_kernel
-def geometry(tissue, pos, geom, work, params, flags, chunks):
-    """The geometry pass with directors only when an enabled effect needs them; on threads
-    when ``chunks`` is a number (see ``parallel``), serial when it is None. Numba compiles a
-    None-typed argument's branch away: serial scenes never compile the threaded passes."""
+def count_geometry(work, flags):
+    """Whether the geometry pass computes directors (an enabled effect needs them); counts
+    the director passes. Shared by the serial pass below and the threaded one."""
     with_shape = (flags & NEED_SHAPE) != 0
     if with_shape:
         work.calls[CALL_DIRECTORS] += 1
-    if chunks is not None:
-        return parallel.compute_geometry(tissue, pos, geom, params[MAX_EDGE], with_shape, chunks)
+    return with_shape
+
+
+@inline_kernel
+def geometry(tissue, pos, geom, work, params, flags):
+    """The geometry pass, with directors only when an enabled effect needs them."""
+    with_shape = count_geometry(work, flags)
     return compute_geometry(tissue, pos, geom, params[MAX_EDGE], with_shape)
 
 
@@ -75,7 +81,7 @@ def junction_push(ex, ey, length, along, normal, gamma, zc, zs, use_tension, inv
 def junction_forces(alive, he_cell, he_origin, edge, length, terms, tension, use_tension,
                     inv_tau, force, tension_rate):
     """One pass over the junctions, scattering each one's pushes to both ends in junction
-    order (``parallel.gather_forces`` adds them in the same order); and d gamma/dt."""
+    order (the threaded gather, ``parallel.gather_forces``, adds them in the same order); and d gamma/dt."""
     force[:, :] = 0.0
     for j in range(alive.shape[0]):
         if alive[j] == 0:
@@ -122,23 +128,25 @@ def junction_pushes(alive, he_cell, edge, length, terms, tension, use_tension, i
 
 
 @inline_kernel
-def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate, chunks):
+def count_rates(work, flags):
+    """Count one evaluation of each enabled force term (shared with the threaded twin)."""
+    if flags & AREA:
+        work.calls[CALL_AREA] += 1
+    if flags & PERIMETER:
+        work.calls[CALL_PERIMETER] += 1
+    if flags & SHAPE_TENSION:
+        work.calls[CALL_SHAPE_TENSION] += 1
+
+
+@inline_kernel
+def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate):
     """Vertex velocities (``force``, overdamped) and d gamma/dt from the geometry in ``geom``.
 
     Every term of this model acts through junctions: a cell term reports (de/da, de/dp) per
     cell, the coupling a tension per junction; ``junction_forces`` sums them in one pass.
     """
     use_tension = (flags & SHAPE_TENSION) != 0
-    if flags & AREA:
-        work.calls[CALL_AREA] += 1
-    if flags & PERIMETER:
-        work.calls[CALL_PERIMETER] += 1
-    if use_tension:
-        work.calls[CALL_SHAPE_TENSION] += 1
-    if chunks is not None:
-        parallel.evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate,
-                                chunks)
-        return
+    count_rates(work, flags)
     cell_terms(tissue, geom, work, params, flags, 0, tissue.cell_he.shape[0])
     inv_tau = shape_tension.rate_constant(params) if use_tension else 0.0
     junction_forces(tissue.junction_alive, tissue.he_cell, tissue.he_origin, geom.edge,
@@ -158,6 +166,3 @@ def energies(tissue, geom, params, flags, tension):
         line = shape_tension.energy(tissue, geom, params, tension)
     return passive, line
 
-
-# the threaded twins of the passes above; imported last, for they build on them
-from .. import parallel  # noqa: E402
