@@ -242,6 +242,14 @@ def directors(geom, cells, count):
 
 
 @kernel
+def drop_merged_sides(tissue, geom, j):
+    """A merge of junction ``j`` takes one side from each of its two cells: the side counts
+    the T1 rule tests between merges (the cell table rows are rebuilt after the phase)."""
+    geom.sides[tissue.he_cell[2 * j]] -= 1
+    geom.sides[tissue.he_cell[2 * j + 1]] -= 1
+
+
+@kernel
 def refresh_around_vertex(tissue, pos, geom, v, max_edge):
     """Recompute the junctions of vertex v's fan; False if one is broken."""
     h0 = tissue.vertex_he[v]

@@ -219,12 +219,12 @@ def euler_update(tissue, work, params, chunks):
 
 
 @kernel
-def t1_apply(tissue, geom, work, params, pos, chunks):
+def t1_apply(tissue, geom, work, params, flags, pos, chunks):
     """``t1.apply`` with the candidate scan on threads (``scan_chunks``, the same list)."""
-    changes = t1.resolve_due(tissue, geom, work, params, pos)
+    changes = t1.resolve_due(tissue, geom, work, params, flags, pos)
     if changes < 0:
         return -1
     n = scan_chunks(tissue.junction_alive, geom.length, tissue.prev_length, params[L0],
                     work.chunk_candidates, work.chunk_counts, work.candidates,
                     n_chunks(tissue.junction_alive.shape[0], chunks), tissue)
-    return changes + t1.merge_candidates(tissue, geom, work, params, n)
+    return changes + t1.merge_candidates(tissue, geom, work, params, flags, n)

@@ -4,8 +4,10 @@ A scene is turned into one ``params`` float64 array and one ``flags`` integer; k
 them with these constants (numba freezes module-level integers at compile time).
 """
 # indices into params
-DT, K_P, P0, TAU, L0, HOLD, L_NEW, MAX_EDGE, TOLERANCE, CROSSINGS = range(10)
-N_PARAMS = 10
+# (the effects declare which slots their parameters use, ``effects.Parameter.slot``; ZETA holds
+# the scene's zeta, which the kernels read per cell from ``tissue.zeta`` instead)
+DT, K_P, P0, TAU, L0, HOLD, L_NEW, MAX_EDGE, TOLERANCE, CROSSINGS, ZETA = range(11)
+N_PARAMS = 11  # a new effect's parameters take slots from N_PARAMS up
 
 # params[CROSSINGS]: the scene's crossing policy (Scene.crossings)
 ALLOW, RAISE, COLLAPSE = 0.0, 1.0, 2.0

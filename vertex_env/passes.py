@@ -45,11 +45,11 @@ def euler_update(tissue, work, params, chunks):
 
 
 @inline_kernel
-def t1_apply(tissue, geom, work, params, pos, chunks):
+def t1_apply(tissue, geom, work, params, flags, pos, chunks):
     """``t1.apply``: one T1 phase."""
     if chunks is not None:
-        return parallel.t1_apply(tissue, geom, work, params, pos, chunks)
-    return t1.apply(tissue, geom, work, params, pos)
+        return parallel.t1_apply(tissue, geom, work, params, flags, pos, chunks)
+    return t1.apply(tissue, geom, work, params, flags, pos)
 
 
 @inline_kernel

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .effects import PAPER_EFFECTS, REGISTRY, flags_for
+from .effects import PARAMETERS, PAPER_EFFECTS, REGISTRY, flags_for
 from .integrators import INTEGRATORS
 from .mesh.build import HEX_SIDE
 from . import parameters as P
@@ -71,6 +71,13 @@ class Scene:
     dtype: str = "float64"
     threads: int = 1
     crossings: str = "raise"
+    # a field for each parameter an effect declares that has none above (a new effect's):
+    # ``vertex_env.effects.PARAMETERS`` gives its name, default and range
+    for _p in PARAMETERS:
+        if _p.name not in __annotations__:
+            __annotations__[_p.name] = float
+            locals()[_p.name] = _p.default
+    del _p
 
     def __post_init__(self):
         object.__setattr__(self, "effects", tuple(self.effects))
@@ -89,24 +96,21 @@ class Scene:
             raise SceneError(f"seed must be >= 0, got {self.seed}")
         if self.threads < 1:
             raise SceneError(f"threads must be >= 1, got {self.threads}")
-        floats = ("p0", "k_p", "zeta", "tau", "dt", "l0", "hold", "l_new", "perturbation",
-                  "tolerance")
-        for name in floats:
+        for spec in PARAMETERS:  # the effects' parameters, validated as their modules declare
+            problem = spec.problem(getattr(self, spec.name))
+            if problem:
+                raise SceneError(problem)
+            object.__setattr__(self, spec.name, float(getattr(self, spec.name)))
+        for name in ("dt", "perturbation", "tolerance"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise SceneError(f"{name} must be a number, got {value!r}")
             if not math.isfinite(value):
                 raise SceneError(f"{name} must be finite, got {value}")
             object.__setattr__(self, name, float(value))
-        positive = {"p0": "> 0", "tau": "> 0", "dt": "> 0", "l0": "> 0", "l_new": "> 0",
-                    "tolerance": "> 0"}
-        for name, rule in positive.items():
+        for name in ("dt", "tolerance"):
             if not getattr(self, name) > 0:
-                raise SceneError(f"{name} must be {rule}, got {getattr(self, name)}")
-        if self.k_p < 0:
-            raise SceneError(f"k_p must be >= 0, got {self.k_p}")
-        if self.hold < 0:
-            raise SceneError(f"hold must be >= 0, got {self.hold}")
+                raise SceneError(f"{name} must be > 0, got {getattr(self, name)}")
         if not 0 <= self.perturbation <= 0.4 * HEX_SIDE:
             raise SceneError(f"perturbation must be in [0, {0.4 * HEX_SIDE:.3f}] (0.4 hexagon "
                              f"sides) so the initial cells stay convex, got {self.perturbation}")
@@ -158,14 +162,10 @@ class Scene:
         return n
 
     def kernel_params(self, box) -> np.ndarray:
-        params = np.zeros(P.N_PARAMS)
+        params = np.zeros(max([P.N_PARAMS] + [p.slot + 1 for p in PARAMETERS]))
+        for spec in PARAMETERS:
+            params[spec.slot] = getattr(self, spec.name)
         params[P.DT] = self.dt
-        params[P.K_P] = self.k_p
-        params[P.P0] = self.p0
-        params[P.TAU] = self.tau
-        params[P.L0] = self.l0
-        params[P.HOLD] = self.hold
-        params[P.L_NEW] = self.l_new
         params[P.MAX_EDGE] = 0.5 * float(np.min(box))
         params[P.TOLERANCE] = self.tolerance
         params[P.CROSSINGS] = P.CROSSING_POLICIES[self.crossings]
@@ -186,3 +186,16 @@ class Scene:
         if unknown:
             raise SceneError(f"unknown scene fields {sorted(unknown)}")
         return cls(**data)
+
+
+def _check_defaults():
+    """The dataclass defaults are the effects' declared ones (a field written above must agree
+    with its module)."""
+    fields = {f.name: f.default for f in dataclasses.fields(Scene)}
+    for spec in PARAMETERS:
+        if fields.get(spec.name) != spec.default:
+            raise ImportError(f"Scene.{spec.name} defaults to {fields.get(spec.name)!r}, its "
+                              f"effect declares {spec.default!r}")
+
+
+_check_defaults()

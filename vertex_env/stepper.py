@@ -172,7 +172,7 @@ def t1_phase(tissue, geom, work, params, flags, chunks):
     status."""
     if flags & T1:
         first_event = tissue.counters[COUNTER_EVENTS]
-        changes = t1_apply(tissue, geom, work, params, tissue.pos, chunks)
+        changes = t1_apply(tissue, geom, work, params, flags, tissue.pos, chunks)
         if changes < 0:
             return BAD_TOPOLOGY
         if changes > 0:

@@ -6,6 +6,13 @@ vertex forces (junction j between cells L and R pushes both its ends with
 """
 from vertex_env._jit import inline_kernel, kernel
 
+NAME = "area"
+FLAG = 1
+NEEDS_SHAPE = False
+DESCRIPTION = "area elasticity (a - 1)^2"
+PARAMETERS = ()
+ENERGY = "passive"
+
 
 @inline_kernel
 def cell_coefficients(tissue, geom, params, c):

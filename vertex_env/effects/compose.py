@@ -7,12 +7,38 @@ the junction tensions of the coupling into vertex forces in one scatter pass ove
 with the tension rate of the coupling (zero without it).
 """
 
+from numba import literal_unroll
+
 from vertex_env._jit import inline_kernel, kernel
 
 from ..parameters import MAX_EDGE
 from ..geometry import compute_geometry
-from . import (AREA, CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSION, NEED_SHAPE,
-               PERIMETER, SHAPE_TENSION, area, perimeter, shape_tension)
+from . import (AREA, CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSION, EFFECTS,
+               NEED_SHAPE, PERIMETER, SHAPE_TENSION, shape_tension)
+
+
+@kernel
+def _no_hook(tissue, params, j):
+    pass
+
+
+@kernel
+def _no_energy(tissue, geom, params, tension):
+    return 0.0
+
+
+# the registry as compile-time tuples of (bit, kernel): ``literal_unroll`` unrolls each loop
+# over them, so an effect whose bit is off costs one test per call (hoisted out of the loops)
+CELL_TERMS = tuple((e.FLAG, e.cell_coefficients) for e in EFFECTS
+                   if hasattr(e, "cell_coefficients"))
+PASSIVE_ENERGIES = tuple((e.FLAG, e.energy) for e in EFFECTS if e.ENERGY == "passive") or (
+    (0, _no_energy),)
+LINE_ENERGIES = tuple((e.FLAG, e.energy) for e in EFFECTS if e.ENERGY == "line") or (
+    (0, _no_energy),)
+MERGE_HOOKS = tuple((e.FLAG, e.on_merge) for e in EFFECTS if hasattr(e, "on_merge")) or (
+    (0, _no_hook),)
+RESOLVE_HOOKS = tuple((e.FLAG, e.on_resolve) for e in EFFECTS if hasattr(e, "on_resolve")) or (
+    (0, _no_hook),)
 
 
 @inline_kernel
@@ -34,23 +60,19 @@ def geometry(tissue, pos, geom, work, params, flags):
 
 @kernel
 def cell_terms(tissue, geom, work, params, flags, lo, hi):
-    """Rows lo..hi-1 of ``work.cell_terms``: de/da, de/dp of the enabled elastic terms, and the
-    coupling's zeta * director (2 columns): one cache line per cell for the junction pass."""
-    use_area = (flags & AREA) != 0
-    use_perimeter = (flags & PERIMETER) != 0
+    """Rows lo..hi-1 of ``work.cell_terms``: de/da, de/dp summed over the enabled cell terms of
+    the registry (in its order), and the coupling's zeta * director (2 columns): one cache line
+    per cell for the junction pass."""
     use_tension = (flags & SHAPE_TENSION) != 0
     terms = work.cell_terms
     for c in range(lo, hi):
         da = 0.0
         dp = 0.0
-        if use_area:
-            a, p = area.cell_coefficients(tissue, geom, params, c)
-            da += a
-            dp += p
-        if use_perimeter:
-            a, p = perimeter.cell_coefficients(tissue, geom, params, c)
-            da += a
-            dp += p
+        for term in literal_unroll(CELL_TERMS):
+            if flags & term[0]:
+                a, p = term[1](tissue, geom, params, c)
+                da += a
+                dp += p
         if use_tension:
             shape_tension.prepare_cell(tissue, geom, c, terms)
         terms[c, 0] = da
@@ -155,14 +177,30 @@ def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_ra
 
 @kernel
 def energies(tissue, geom, params, flags, tension):
-    """(passive e_VM of the enabled elastic terms, sum_j gamma_j l_j)."""
+    """(passive e_VM of the enabled terms, the line-tension sum sum_j gamma_j l_j)."""
     passive = 0.0
-    if flags & AREA:
-        passive += area.energy(tissue, geom, params, tension)
-    if flags & PERIMETER:
-        passive += perimeter.energy(tissue, geom, params, tension)
+    for term in literal_unroll(PASSIVE_ENERGIES):
+        if flags & term[0]:
+            passive += term[1](tissue, geom, params, tension)
     line = 0.0
-    if flags & SHAPE_TENSION:
-        line = shape_tension.energy(tissue, geom, params, tension)
+    for term in literal_unroll(LINE_ENERGIES):
+        if flags & term[0]:
+            line += term[1](tissue, geom, params, tension)
     return passive, line
+
+
+@kernel
+def after_merge(tissue, params, flags, j):
+    """What a T1 merge of junction ``j`` does to the enabled effects' state (their hooks)."""
+    for hook in literal_unroll(MERGE_HOOKS):
+        if flags & hook[0]:
+            hook[1](tissue, params, j)
+
+
+@kernel
+def after_resolve(tissue, params, flags, k):
+    """What the resolution that creates junction ``k`` does to the enabled effects' state."""
+    for hook in literal_unroll(RESOLVE_HOOKS):
+        if flags & hook[0]:
+            hook[1](tissue, params, k)
 

@@ -6,6 +6,17 @@ tension de/dp_L + de/dp_R of its two cells.
 from vertex_env._jit import inline_kernel, kernel
 
 from ..parameters import K_P, P0
+from . import Parameter
+
+NAME = "perimeter"
+FLAG = 2
+NEEDS_SHAPE = False
+DESCRIPTION = "perimeter elasticity k_p (p - p0)^2"
+PARAMETERS = (
+    Parameter("p0", 3.2, P0, low=0.0, low_open=True, doc="target shape index"),
+    Parameter("k_p", 0.02, K_P, low=0.0, doc="perimeter modulus"),
+)
+ENERGY = "passive"
 
 
 @inline_kernel

@@ -12,7 +12,19 @@ Per cell it prepares ``zeta_c * director_c`` once, in columns 2 and 3 of the per
 """
 from vertex_env._jit import inline_kernel, kernel
 
-from ..parameters import TAU
+from ..parameters import TAU, ZETA
+from . import Parameter
+
+NAME = "shape_tension"
+FLAG = 4
+NEEDS_SHAPE = True
+DESCRIPTION = "junction tensions relaxing to the shape-coupled target (active)"
+PARAMETERS = (
+    # zeta is per cell (tissue.zeta, Simulation.set_zeta); the scene's value fills every cell
+    Parameter("zeta", -0.18, ZETA, doc="activity of every cell"),
+    Parameter("tau", 1.0, TAU, low=0.0, low_open=True, doc="relaxation time of the tensions"),
+)
+ENERGY = "line"
 
 
 @inline_kernel
@@ -39,6 +51,18 @@ def target_tension(zc, zs, tx, ty):
 def tension_rate(gamma, zc, zs, tx, ty, inv_tau):
     """d gamma_j / dt = -(gamma_j - gamma0_j) / tau."""
     return (target_tension(zc, zs, tx, ty) - gamma) * inv_tau
+
+
+@kernel
+def on_merge(tissue, params, j):
+    """A merged junction's slot is free: its tension is 0 until a resolution takes it."""
+    tissue.tension[j] = 0.0
+
+
+@kernel
+def on_resolve(tissue, params, k):
+    """The junction a resolution creates starts with tension 0."""
+    tissue.tension[k] = 0.0
 
 
 @kernel
