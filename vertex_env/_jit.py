@@ -7,15 +7,7 @@ ZeroDivisionError branch on every division, which costs a third of the step), no
 - ``parallel_kernel``: a kernel whose ``prange`` loops run on numba's threads (``parallel.py``
   for the passes over one tissue, ``batch.py`` over replicas).
 """
-import warnings
-
 from numba import njit
-from numba.core.errors import NumbaExperimentalFeatureWarning
-
-# compose.py iterates tuples of kernels (the effect registry) with literal_unroll; numba flags
-# the function types in them as experimental each time it loads such a kernel from its cache
-warnings.filterwarnings("ignore", message="First-class function type feature is experimental",
-                        category=NumbaExperimentalFeatureWarning)
 
 kernel = njit(cache=True, error_model="numpy")
 inline_kernel = njit(cache=True, error_model="numpy", inline="always")

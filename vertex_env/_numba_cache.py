@@ -15,7 +15,10 @@ def _source_hash(package_dir: Path) -> str:
     digest = hashlib.sha1()
     for path in sorted(package_dir.rglob("*.py")):
         text = path.read_bytes()
-        if b"njit" not in text and b"_jit import" not in text:  # only kernel files matter
+        # only kernel files matter, and the effect registry (compose.py's kernels are
+        # generated from it)
+        registry = path.relative_to(package_dir).as_posix() == "effects/__init__.py"
+        if b"njit" not in text and b"_jit import" not in text and not registry:
             continue
         digest.update(str(path.relative_to(package_dir)).encode())
         digest.update(text)

@@ -7,8 +7,6 @@ the junction tensions of the coupling into vertex forces in one scatter pass ove
 with the tension rate of the coupling (zero without it).
 """
 
-from numba import literal_unroll
-
 from vertex_env._jit import inline_kernel, kernel
 
 from ..parameters import MAX_EDGE
@@ -16,29 +14,40 @@ from ..geometry import compute_geometry
 from . import (AREA, CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSION, EFFECTS,
                NEED_SHAPE, PERIMETER, SHAPE_TENSION, shape_tension)
 
-
-@kernel
-def _no_hook(tissue, params, j):
-    pass
-
-
-@kernel
-def _no_energy(tissue, geom, params, tension):
-    return 0.0
-
-
-# the registry as compile-time tuples of (bit, kernel): ``literal_unroll`` unrolls each loop
-# over them, so an effect whose bit is off costs one test per call (hoisted out of the loops)
+# the registry as (bit, kernel) pairs; the kernels below that iterate them are generated from
+# these at import (``_unrolled``): one ``if flags & bit`` block per effect, as hand-written code
+# would be, so the registry costs neither speed nor compile time (``numba.literal_unroll``
+# over these tuples compiled 18% slower)
 CELL_TERMS = tuple((e.FLAG, e.cell_coefficients) for e in EFFECTS
                    if hasattr(e, "cell_coefficients"))
-PASSIVE_ENERGIES = tuple((e.FLAG, e.energy) for e in EFFECTS if e.ENERGY == "passive") or (
-    (0, _no_energy),)
-LINE_ENERGIES = tuple((e.FLAG, e.energy) for e in EFFECTS if e.ENERGY == "line") or (
-    (0, _no_energy),)
-MERGE_HOOKS = tuple((e.FLAG, e.on_merge) for e in EFFECTS if hasattr(e, "on_merge")) or (
-    (0, _no_hook),)
-RESOLVE_HOOKS = tuple((e.FLAG, e.on_resolve) for e in EFFECTS if hasattr(e, "on_resolve")) or (
-    (0, _no_hook),)
+PASSIVE_ENERGIES = tuple((e.FLAG, e.energy) for e in EFFECTS if e.ENERGY == "passive")
+LINE_ENERGIES = tuple((e.FLAG, e.energy) for e in EFFECTS if e.ENERGY == "line")
+MERGE_HOOKS = tuple((e.FLAG, e.on_merge) for e in EFFECTS if hasattr(e, "on_merge"))
+RESOLVE_HOOKS = tuple((e.FLAG, e.on_resolve) for e in EFFECTS if hasattr(e, "on_resolve"))
+
+
+GENERATED = {}  # name: source of each generated kernel (for readers and tests)
+
+
+def _unrolled(head, doc, setup, per_entry, tail, entries, tag, indent=4, loop=None):
+    """Define (in this module, with this file as its source, so numba caches it here) the
+    kernel ``head`` whose body runs ``per_entry`` once for each (bit, kernel) of ``entries``:
+    ``{f}`` in it names the kernel, ``{use}`` the hoisted test of the bit. ``loop`` wraps
+    the per-entry blocks in a loop."""
+    lines = [f"def {head}:", f'    """{doc}"""']
+    lines += ["    " + x for x in setup]
+    for i, (bit, fn) in enumerate(entries):
+        globals()[f"{tag}_{i}"] = fn
+        lines.append(f"    use_{tag}_{i} = (flags & {int(bit)}) != 0")
+    pad = " " * indent
+    if loop:
+        lines.append("    " + loop)
+    for i in range(len(entries)):
+        lines += [pad + x.format(f=f"{tag}_{i}", use=f"use_{tag}_{i}") for x in per_entry]
+    lines += [pad + x for x in tail]
+    source = "\n".join(lines) + "\n"
+    GENERATED[head.partition("(")[0]] = source
+    exec(compile(source, __file__, "exec"), globals())
 
 
 @inline_kernel
@@ -58,25 +67,18 @@ def geometry(tissue, pos, geom, work, params, flags):
     return compute_geometry(tissue, pos, geom, params[MAX_EDGE], with_shape)
 
 
-@kernel
-def cell_terms(tissue, geom, work, params, flags, lo, hi):
-    """Rows lo..hi-1 of ``work.cell_terms``: de/da, de/dp summed over the enabled cell terms of
-    the registry (in its order), and the coupling's zeta * director (2 columns): one cache line
-    per cell for the junction pass."""
-    use_tension = (flags & SHAPE_TENSION) != 0
-    terms = work.cell_terms
-    for c in range(lo, hi):
-        da = 0.0
-        dp = 0.0
-        for term in literal_unroll(CELL_TERMS):
-            if flags & term[0]:
-                a, p = term[1](tissue, geom, params, c)
-                da += a
-                dp += p
-        if use_tension:
-            shape_tension.prepare_cell(tissue, geom, c, terms)
-        terms[c, 0] = da
-        terms[c, 1] = dp
+_unrolled(
+    "cell_terms(tissue, geom, work, params, flags, lo, hi)",
+    "Rows lo..hi-1 of ``work.cell_terms``: de/da, de/dp summed over the enabled cell terms of "
+    "the registry (in its order), and the coupling's zeta * director (2 columns): one cache "
+    "line per cell for the junction pass.",
+    ["use_tension = (flags & SHAPE_TENSION) != 0", "terms = work.cell_terms"],
+    ["if {use}:", "    a, p = {f}(tissue, geom, params, c)", "    da += a", "    dp += p"],
+    ["if use_tension:", "    shape_tension.prepare_cell(tissue, geom, c, terms)",
+     "terms[c, 0] = da", "terms[c, 1] = dp"],
+    CELL_TERMS, "cell_term", indent=8,
+    loop="for c in range(lo, hi):\n        da = 0.0\n        dp = 0.0")
+cell_terms = kernel(cell_terms)
 
 
 @inline_kernel
@@ -175,32 +177,28 @@ def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_ra
                     geom.length, work.cell_terms, tension, use_tension, inv_tau, force, tension_rate)
 
 
+_unrolled("passive_energy(tissue, geom, params, flags, tension)",
+          "e_VM: the sum of the enabled passive energies of the registry.", ["e = 0.0"],
+          ["if {use}:", "    e += {f}(tissue, geom, params, tension)"], ["return e"],
+          PASSIVE_ENERGIES, "passive")
+_unrolled("line_energy(tissue, geom, params, flags, tension)",
+          "The line-tension sum sum_j gamma_j l_j of the enabled effects.", ["e = 0.0"],
+          ["if {use}:", "    e += {f}(tissue, geom, params, tension)"], ["return e"],
+          LINE_ENERGIES, "line")
+_unrolled("after_merge(tissue, params, flags, j)",
+          "What a T1 merge of junction ``j`` does to the enabled effects' state (their hooks).",
+          [], ["if {use}:", "    {f}(tissue, params, j)"], [], MERGE_HOOKS, "merge_hook")
+_unrolled("after_resolve(tissue, params, flags, k)",
+          "What the resolution that creates junction ``k`` does to the enabled effects' state.",
+          [], ["if {use}:", "    {f}(tissue, params, k)"], [], RESOLVE_HOOKS, "resolve_hook")
+passive_energy = kernel(passive_energy)
+line_energy = kernel(line_energy)
+after_merge = kernel(after_merge)
+after_resolve = kernel(after_resolve)
+
+
 @kernel
 def energies(tissue, geom, params, flags, tension):
     """(passive e_VM of the enabled terms, the line-tension sum sum_j gamma_j l_j)."""
-    passive = 0.0
-    for term in literal_unroll(PASSIVE_ENERGIES):
-        if flags & term[0]:
-            passive += term[1](tissue, geom, params, tension)
-    line = 0.0
-    for term in literal_unroll(LINE_ENERGIES):
-        if flags & term[0]:
-            line += term[1](tissue, geom, params, tension)
-    return passive, line
-
-
-@kernel
-def after_merge(tissue, params, flags, j):
-    """What a T1 merge of junction ``j`` does to the enabled effects' state (their hooks)."""
-    for hook in literal_unroll(MERGE_HOOKS):
-        if flags & hook[0]:
-            hook[1](tissue, params, j)
-
-
-@kernel
-def after_resolve(tissue, params, flags, k):
-    """What the resolution that creates junction ``k`` does to the enabled effects' state."""
-    for hook in literal_unroll(RESOLVE_HOOKS):
-        if flags & hook[0]:
-            hook[1](tissue, params, k)
-
+    return (passive_energy(tissue, geom, params, flags, tension),
+            line_energy(tissue, geom, params, flags, tension))
