@@ -110,7 +110,8 @@ def result(tmp_path_factory):
     registry.write_text(new)
     env = {"PYTHONPATH": str(tmp), "NUMBA_CACHE_DIR": str(tmp / "cache"),
            "PATH": "/usr/bin:/bin"}
-    run = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True,
+    # cwd: ``python -c`` puts it first on the path, before PYTHONPATH
+    run = subprocess.run([sys.executable, "-c", SCRIPT], env=env, cwd=tmp, capture_output=True,
                          text=True, timeout=1800)
     assert run.returncode == 0, run.stderr[-3000:]
     out = json.loads(run.stdout.strip().splitlines()[-1])
