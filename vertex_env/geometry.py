@@ -241,7 +241,7 @@ def directors(geom, cells, count):
         elongation[c] = spread / trace if has else 0.0
 
 
-@kernel
+@inline_kernel
 def drop_merged_sides(tissue, geom, j):
     """A merge of junction ``j`` takes one side from each of its two cells: the side counts
     the T1 rule tests between merges (the cell table rows are rebuilt after the phase)."""

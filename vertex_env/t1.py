@@ -20,7 +20,7 @@ gain a junction on resolution). Every event is appended to ``tissue.events``.
 Positions move only at merge (midpoint) and resolution (+-l'/2).
 """
 import numpy as np
-from vertex_env._jit import kernel
+from vertex_env._jit import inline_kernel, kernel
 
 from .effects import CALL_T1_SCAN
 from .effects.compose import after_merge, after_resolve
@@ -174,7 +174,7 @@ def add_folded_vertices(tissue, geom, cand, n):
     return n
 
 
-@kernel
+@inline_kernel
 def resolve_due(tissue, geom, work, params, flags, pos):
     """Step 1 of a T1 phase: resolve the four-fold vertices whose hold is over (half a step of
     slack against round-off). Returns the number resolved, or -1."""
@@ -210,7 +210,7 @@ def resolve_due(tissue, geom, work, params, flags, pos):
     return changes
 
 
-@kernel
+@inline_kernel
 def scan(tissue, geom, work, params):
     """Step 2: the candidates (short and shrinking) into ``work.candidates``, sorted; every
     live junction remembers its length. Returns their number. (``parallel.scan_chunks`` is
@@ -219,7 +219,7 @@ def scan(tissue, geom, work, params):
                            work.candidates, tissue, 0)
 
 
-@kernel
+@inline_kernel
 def merge_candidates(tissue, geom, work, params, flags, n):
     """Step 3: merge the ``n`` sorted candidates of ``work.candidates`` shortest first (with the
     folded vertices of the ``collapse`` crossing policy); counts one T1 phase. Returns the
@@ -245,7 +245,7 @@ def merge_candidates(tissue, geom, work, params, flags, n):
     return changes
 
 
-@kernel
+@inline_kernel
 def start_hold(tissue, v, hold_time):
     """Hold the four-fold vertex ``v`` a merge just made for ``hold_time``, remembering the
     sector of cell A (``vertex_he[v]`` after the merge) as one of the cells that lose

@@ -191,10 +191,10 @@ _unrolled("after_merge(tissue, params, flags, j)",
 _unrolled("after_resolve(tissue, params, flags, k)",
           "What the resolution that creates junction ``k`` does to the enabled effects' state.",
           [], ["if {use}:", "    {f}(tissue, params, k)"], [], RESOLVE_HOOKS, "resolve_hook")
-passive_energy = kernel(passive_energy)
-line_energy = kernel(line_energy)
-after_merge = kernel(after_merge)
-after_resolve = kernel(after_resolve)
+passive_energy = inline_kernel(passive_energy)
+line_energy = inline_kernel(line_energy)
+after_merge = inline_kernel(after_merge)
+after_resolve = inline_kernel(after_resolve)
 
 
 @kernel

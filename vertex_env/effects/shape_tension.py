@@ -53,13 +53,13 @@ def tension_rate(gamma, zc, zs, tx, ty, inv_tau):
     return (target_tension(zc, zs, tx, ty) - gamma) * inv_tau
 
 
-@kernel
+@inline_kernel
 def on_merge(tissue, params, j):
     """A merged junction's slot is free: its tension is 0 until a resolution takes it."""
     tissue.tension[j] = 0.0
 
 
-@kernel
+@inline_kernel
 def on_resolve(tissue, params, k):
     """The junction a resolution creates starts with tension 0."""
     tissue.tension[k] = 0.0
