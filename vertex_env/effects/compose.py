@@ -60,7 +60,7 @@ def count_geometry(work, flags):
     return with_shape
 
 
-@kernel
+@inline_kernel
 def geometry(tissue, pos, geom, work, params, flags):
     """The geometry pass, with directors only when an enabled effect needs them."""
     with_shape = count_geometry(work, flags)
@@ -162,7 +162,7 @@ def count_rates(work, flags):
         work.calls[CALL_SHAPE_TENSION] += 1
 
 
-@kernel
+@inline_kernel
 def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate):
     """Vertex velocities (``force``, overdamped) and d gamma/dt from the geometry in ``geom``.
 
