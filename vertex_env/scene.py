@@ -44,13 +44,15 @@ class Scene:
         crossings: what happens to cells that are no longer simple polygons. Under every
             policy the T1 rule collapses a junction shorter than ``l0`` that has turned inside
             out (it shrank through zero, or folded over a neighbour, within one step).
-            ``"raise"`` (default): at the end of every compiled call (each ``run``/``step``,
-            and every ``Simulation.chunk_steps`` steps) a crossing stops the run with
-            ``NumericalInstabilityError`` naming the cells. ``"collapse"``: as ``"raise"``,
-            and every step also collapses the shortest junction of any vertex whose edges
-            have turned round (a corner swept through zero angle), whatever its length; a
-            pass over every vertex, about 15% of a step. ``"allow"``: no check; the state may
-            then be no tiling (``Simulation.check`` says so).
+            ``"raise"`` (default, the paper's rule and nothing more): at the end of every
+            compiled call (each ``run``/``step``, and every ``Simulation.chunk_steps`` steps) a
+            crossing stops the run with ``NumericalInstabilityError`` naming the cells.
+            ``"collapse"``: every step also collapses the shortest junction of any vertex
+            whose edges have turned round (a corner swept through zero angle), whatever its
+            length (a pass over every vertex, 13-17% of a step), then checks like ``"raise"``;
+            the paper's scene at 64x64 needs it (under ``"raise"`` 12 of 13 runs stopped on a
+            fold before t = 1000; ``vertex-env reproduce`` uses it). ``"allow"``: neither; the
+            state may then be no tiling (``Simulation.check`` says so).
     """
 
     nx: int = 32
