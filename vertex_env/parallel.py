@@ -24,11 +24,12 @@ from numba import prange
 from vertex_env._jit import kernel, parallel_kernel
 
 from . import t1
-from .effects import SHAPE_TENSION, shape_tension
+from .effects import CALL_T1_SCAN, SHAPE_TENSION, shape_tension
 from .effects.compose import cell_terms, junction_pushes
 from .geometry import cell_geometry, cells_geometry, junction_block, junction_geometry
 from .motion import finish_euler, move_tensions, move_vertices
-from .parameters import DT, L0, OK
+from .mesh.halfedge import COUNTER_HOLDS
+from .parameters import COLLAPSE, CROSSINGS, DT, L0, OK
 from .t1 import insert_by_length, scan_candidates
 
 MAX_CHUNKS = 256  # size of Work.chunk_counts
@@ -220,11 +221,17 @@ def euler_update(tissue, work, params, chunks):
 
 @kernel
 def t1_apply(tissue, geom, work, params, flags, pos, chunks):
-    """``t1.apply`` with the candidate scan on threads (``scan_chunks``, the same list)."""
-    changes = t1.resolve_due(tissue, geom, work, params, flags, pos)
-    if changes < 0:
-        return -1
+    """``t1.apply`` with the candidate scan on threads (``scan_chunks``, the same list); steps
+    1 and 3 only when they have something to do, as there."""
+    changes = 0
+    if tissue.counters[COUNTER_HOLDS] > 0:
+        changes = t1.resolve_due(tissue, geom, work, params, flags, pos)
+        if changes < 0:
+            return -1
+    work.calls[CALL_T1_SCAN] += 1
     n = scan_chunks(tissue.junction_alive, geom.length, tissue.prev_length, params[L0],
                     work.chunk_candidates, work.chunk_counts, work.candidates,
                     n_chunks(tissue.junction_alive.shape[0], chunks), tissue)
-    return changes + t1.merge_candidates(tissue, geom, work, params, flags, n)
+    if n > 0 or params[CROSSINGS] == COLLAPSE:
+        changes += t1.merge_candidates(tissue, geom, work, params, flags, n)
+    return changes

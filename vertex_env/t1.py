@@ -213,20 +213,9 @@ def resolve_due(tissue, geom, work, params, flags, pos):
 
 
 @inline_kernel
-def scan(tissue, geom, work, params):
-    """Step 2: the candidates (short and shrinking) into ``work.candidates``, sorted; every
-    live junction remembers its length. Returns their number. (``parallel.scan_chunks`` is
-    the threaded twin: the same list.)"""
-    return scan_candidates(tissue.junction_alive, geom.length, tissue.prev_length, params[L0],
-                           work.candidates, tissue, 0)
-
-
-@inline_kernel
 def merge_candidates(tissue, geom, work, params, flags, n):
     """Step 3: merge the ``n`` sorted candidates of ``work.candidates`` shortest first (with the
-    folded vertices of the ``collapse`` crossing policy); counts one T1 phase. Returns the
-    number merged."""
-    work.calls[CALL_T1_SCAN] += 1
+    folded vertices of the ``collapse`` crossing policy). Returns the number merged."""
     step = tissue.counters[COUNTER_STEP]
     touched = work.touched
     cand = work.candidates
@@ -261,9 +250,21 @@ def start_hold(tissue, v, hold_time):
 @kernel
 def apply(tissue, geom, work, params, flags, pos):
     """One T1 phase at the current time (serial); returns the number of topology changes, or
-    -1. The threaded phase (``parallel.t1_apply``) runs the same three steps."""
-    changes = resolve_due(tissue, geom, work, params, flags, pos)
-    if changes < 0:
-        return -1
-    n = scan(tissue, geom, work, params)
-    return changes + merge_candidates(tissue, geom, work, params, flags, n)
+    -1. The threaded phase (``parallel.t1_apply``) runs the same three steps.
+
+    Steps 1 and 3 run only when they have something to do: an inlined kernel copies the
+    tuples it takes, one reference-count update per array on entry and one on exit, which a
+    loop keeps numba from pruning (about 1 us of a 2 us phase at 16x16). Step 2 (the
+    candidates, short and shrinking, into ``work.candidates``; every live junction
+    remembers its length) takes its arrays directly for the same reason."""
+    changes = 0
+    if tissue.counters[COUNTER_HOLDS] > 0:
+        changes = resolve_due(tissue, geom, work, params, flags, pos)
+        if changes < 0:
+            return -1
+    work.calls[CALL_T1_SCAN] += 1
+    n = scan_candidates(tissue.junction_alive, geom.length, tissue.prev_length, params[L0],
+                        work.candidates, tissue, 0)
+    if n > 0 or params[CROSSINGS] == COLLAPSE:
+        changes += merge_candidates(tissue, geom, work, params, flags, n)
+    return changes
