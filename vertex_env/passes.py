@@ -19,7 +19,7 @@ from .parameters import MAX_EDGE
 def geometry(tissue, pos, geom, work, params, flags, chunks):
     """``compose.geometry``: the geometry pass, with directors when an effect needs them."""
     if chunks is not None:
-        with_shape = compose.count_geometry(work, flags)
+        with_shape = compose.count_geometry(work.calls, flags)
         return parallel.compute_geometry(tissue, pos, geom, params[MAX_EDGE], with_shape, chunks)
     return compose.geometry(tissue, pos, geom, work, params, flags)
 
@@ -28,7 +28,7 @@ def geometry(tissue, pos, geom, work, params, flags, chunks):
 def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate, chunks):
     """``compose.evaluate_rates``: vertex velocities and d gamma/dt."""
     if chunks is not None:
-        compose.count_rates(work, flags)
+        compose.count_rates(work.calls, flags)
         parallel.evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate,
                                 chunks)
         return

@@ -51,19 +51,20 @@ def _unrolled(head, doc, setup, per_entry, tail, entries, tag, indent=4, loop=No
 
 
 @inline_kernel
-def count_geometry(work, flags):
+def count_geometry(calls, flags):
     """Whether the geometry pass computes directors (an enabled effect needs them); counts
-    the director passes. Shared by the serial pass below and the threaded one."""
+    the director passes in ``calls`` (``work.calls``). Shared by the serial pass below and the
+    threaded one."""
     with_shape = (flags & NEED_SHAPE) != 0
     if with_shape:
-        work.calls[CALL_DIRECTORS] += 1
+        calls[CALL_DIRECTORS] += 1
     return with_shape
 
 
 @inline_kernel
 def geometry(tissue, pos, geom, work, params, flags):
     """The geometry pass, with directors only when an enabled effect needs them."""
-    with_shape = count_geometry(work, flags)
+    with_shape = count_geometry(work.calls, flags)
     return compute_geometry(tissue, pos, geom, params[MAX_EDGE], with_shape)
 
 
@@ -152,14 +153,15 @@ def junction_pushes(alive, he_cell, edge, length, terms, tension, use_tension, i
 
 
 @inline_kernel
-def count_rates(work, flags):
-    """Count one evaluation of each enabled force term (shared with the threaded twin)."""
+def count_rates(calls, flags):
+    """Count one evaluation of each enabled force term in ``calls`` (``work.calls``; shared
+    with the threaded twin)."""
     if flags & AREA:
-        work.calls[CALL_AREA] += 1
+        calls[CALL_AREA] += 1
     if flags & PERIMETER:
-        work.calls[CALL_PERIMETER] += 1
+        calls[CALL_PERIMETER] += 1
     if flags & SHAPE_TENSION:
-        work.calls[CALL_SHAPE_TENSION] += 1
+        calls[CALL_SHAPE_TENSION] += 1
 
 
 @inline_kernel
@@ -170,7 +172,7 @@ def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_ra
     cell, the coupling a tension per junction; ``junction_forces`` sums them in one pass.
     """
     use_tension = (flags & SHAPE_TENSION) != 0
-    count_rates(work, flags)
+    count_rates(work.calls, flags)
     cell_terms(tissue, geom, work, params, flags, 0, tissue.cell_he.shape[0])
     inv_tau = shape_tension.rate_constant(params) if use_tension else 0.0
     junction_forces(tissue.junction_alive, tissue.he_cell, tissue.he_origin, geom.edge,
