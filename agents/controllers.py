@@ -68,7 +68,7 @@ def open_loop_basis(levels=(-1.0, -0.5, 0.0, 0.5, 1.0), switch_steps=(5, 10, 15)
 def best_open_loop(env_id, env_kwargs, seeds, candidates=None, progress=None):
     """(name, schedule, {name: mean return}) of the candidate (``open_loop_basis()``) with the
     best mean return over ``seeds``: the search is done on validation seeds only."""
-    from .evaluation import make_env, run_episode
+    from .evaluation import evaluate, make_env
 
     candidates = open_loop_basis() if candidates is None else candidates
     env = make_env(env_id, env_kwargs)
@@ -79,8 +79,8 @@ def best_open_loop(env_id, env_kwargs, seeds, candidates=None, progress=None):
         if progress is not None:
             items = progress(items, total=len(candidates))
         for name, sched in items:
-            pol = OpenLoop(spec, sched, name)
-            means[name] = float(np.mean([run_episode(env, pol, s)["return"] for s in seeds]))
+            res = evaluate(OpenLoop(spec, sched, name), env_id, seeds=seeds, env=env)
+            means[name] = res.summary["return"][0]
     finally:
         env.close()
     best = max(means, key=means.get)

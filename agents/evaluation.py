@@ -51,6 +51,9 @@ import numpy as np
 
 import vertex_env  # noqa: F401  (registers the ids)
 
+from vertex_env.stats import mean_ci as stats_mean_ci
+from vertex_env.stats import student_t_quantile
+
 from .baselines import BASELINES, EnvSpec, Policy, SB3Policy
 
 DEFAULT_SEEDS = tuple(range(1000, 1010))  # away from the training seeds (small integers)
@@ -118,33 +121,17 @@ class Result:
         self.summary = {m: mean_ci([e[m] for e in self.episodes]) for m in MEASURES}
 
 
-# two-sided 95% Student-t quantiles t_{0.975, df}, df = 1..30
-_T975 = (12.7062, 4.3027, 3.1824, 2.7764, 2.5706, 2.4469, 2.3646, 2.3060, 2.2622, 2.2281,
-         2.2010, 2.1788, 2.1604, 2.1448, 2.1314, 2.1199, 2.1098, 2.1009, 2.0930, 2.0860,
-         2.0796, 2.0739, 2.0687, 2.0639, 2.0595, 2.0555, 2.0518, 2.0484, 2.0452, 2.0423)
-
-
 def t_quantile_975(df: int) -> float:
-    """``t_{0.975, df}``: the table for df <= 30, the Cornish-Fisher expansion beyond (error
-    below 1e-4)."""
+    """``t_{0.975, df}`` (``vertex_env.stats.student_t_quantile``)."""
     if df < 1:
         raise ValueError(f"df must be >= 1, got {df}")
-    if df <= len(_T975):
-        return _T975[df - 1]
-    z = 1.959964
-    return (z + (z ** 3 + z) / (4 * df) + (5 * z ** 5 + 16 * z ** 3 + 3 * z) / (96 * df ** 2))
+    return student_t_quantile(0.975, df)
 
 
 def mean_ci(values):
-    """Mean and Student-t 95% confidence interval ``(mean, lo, hi)``; NaN if no finite value."""
-    x = np.asarray([v for v in values if v is not None and math.isfinite(v)], float)
-    if len(x) == 0:
-        return (math.nan, math.nan, math.nan)
-    m = float(x.mean())
-    if len(x) < 2:
-        return (m, math.nan, math.nan)
-    half = float(t_quantile_975(len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
-    return (m, m - half, m + half)
+    """Mean and Student-t 95% confidence interval ``(mean, lo, hi)``; NaN if no finite value
+    (``vertex_env.stats.mean_ci`` without its count)."""
+    return tuple(stats_mean_ci(values)[:3])
 
 
 def evaluate(policy, env_id, env_kwargs=None, seeds=DEFAULT_SEEDS, marl=False,

@@ -93,6 +93,8 @@ def patch_response(make_policy, env_kwargs, seeds, window=8):
     cells minus that over the other regions, in the ``window`` steps after the onset. A policy
     that ignores the tissue gives the same number in both runs. Returns per-seed rows
     ``(seed, with_patch, without_patch)``."""
+    from vertex_env.envs.disturbance import patch_cells
+
     from .evaluation import make_env
 
     rows = []
@@ -110,12 +112,8 @@ def patch_response(make_policy, env_kwargs, seeds, window=8):
                 while not done and n < onset + window:
                     a = np.asarray(pol.act(obs), float).reshape(-1)
                     if n == onset:  # the patch: the cells near the centre at the onset
-                        sim = env.unwrapped.sim
-                        box = np.asarray(sim.tissue.box, float)
-                        d = np.asarray(eng.geoms[0].centre)[:len(sim.tissue.zeta)] - centre
-                        d -= box * np.round(d / box)
-                        cells = np.flatnonzero(np.hypot(d[:, 0], d[:, 1])
-                                               < env.unwrapped.config["patch_radius"])
+                        cells = patch_cells(env.unwrapped.sim, eng.geoms[0], centre,
+                                            env.unwrapped.config["patch_radius"])
                         regions = np.unique(env.unwrapped.region_of_cell[cells])
                     if n > onset:
                         acts.append(a)

@@ -23,22 +23,13 @@ from pathlib import Path
 
 from .baselines import EnvSpec
 from .controllers import FEEDBACK, OpenLoop, best_open_loop, open_loop_basis
-from .evaluation import Result, make_env, paired_differences, parse_seeds, run_episode
+from .evaluation import evaluate, paired_differences, parse_seeds
 
 VALIDATION_BANK = 1
 FEEDBACK_GRIDS = {
     "vertex_env/Disturbance-v1": ("DisturbanceFeedback",
                                   {"delta": (0.04, 0.05), "free": (1.0, 0.5), "reach": (1,)}),
 }
-
-
-def _episodes(env_id, env_kwargs, make_policy, seeds):
-    env = make_env(env_id, env_kwargs)
-    try:
-        pol = make_policy(env)
-        return [run_episode(env, pol, s) for s in seeds]
-    finally:
-        env.close()
 
 
 def run(task, out, select, check, progress=print) -> dict:
@@ -51,15 +42,15 @@ def run(task, out, select, check, progress=print) -> dict:
     fb_means = {}
     for values in itertools.product(*grid.values()):
         params = dict(zip(grid, values))
-        eps = _episodes(task, kw, lambda env: cls(EnvSpec.of(env), **params), select)
-        fb_means[json.dumps(params)] = sum(e["return"] for e in eps) / len(eps)
+        res = evaluate(lambda env: cls(EnvSpec.of(env), **params), task, kw, select)
+        fb_means[json.dumps(params)] = res.summary["return"][0]
         progress(f"  feedback {params}: {fb_means[json.dumps(params)]:.2f}")
     fb_params = json.loads(max(fb_means, key=fb_means.get))
     progress(f"  best open-loop {best}: {means[best]:.2f}; feedback {fb_params}")
-    res = [Result(f"best open-loop {best}",
-                  _episodes(task, kw, lambda env: OpenLoop(EnvSpec.of(env), sched, best), check)),
-           Result("feedback", _episodes(task, kw, lambda env: cls(EnvSpec.of(env), **fb_params),
-                                        check))]
+    res = [evaluate(lambda env: OpenLoop(EnvSpec.of(env), sched, best), task, kw, check,
+                    name=f"best open-loop {best}"),
+           evaluate(lambda env: cls(EnvSpec.of(env), **fb_params), task, kw, check,
+                    name="feedback")]
     iv = paired_differences(res, res[0].policy)["feedback"]
     verdict = {"feedback - best open-loop": [iv.estimate, iv.low, iv.high], "n": iv.n,
                "passes": bool(iv.low > 0)}

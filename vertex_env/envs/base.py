@@ -21,8 +21,8 @@ from gymnasium import spaces
 
 from ..observables import nematic_order
 from ..simulation import NumericalInstabilityError, Simulation
-from .config import (COMMON_RULES, SPACE_KEYS, ConfigError, build_scene, merge_config,
-                     whole_steps)
+from .config import (COMMON_RULES, SPACE_KEYS, ConfigError, build_scene, flat_layout,
+                     merge_config, whole_steps)
 
 MAX_CHARGE = 2.0  # charges in the defect table are clipped to [-2, 2]
 DEFECT_COLUMNS = ("charge", "x", "y", "alignment")
@@ -60,16 +60,6 @@ def common_defaults() -> dict:
         "render_width": None,
         "reward_weights": {},
     }
-
-
-def flat_layout(dict_space) -> dict:
-    """Where each entry of a Dict space sits in its flattened vector: ``{key: (slice, shape)}``."""
-    out, start = {}, 0
-    for key, sp in dict_space.spaces.items():
-        n = int(np.prod(sp.shape))
-        out[key] = (slice(start, start + n), sp.shape)
-        start += n
-    return out
 
 
 class VertexEnv(gym.Env):

@@ -21,6 +21,8 @@ import math
 import os
 from numbers import Integral, Real
 
+import numpy as np
+
 from ..scene import Scene
 
 SCENE_FIELDS = tuple(f.name for f in dataclasses.fields(Scene))
@@ -189,3 +191,13 @@ def merge_config(base: dict, changes: dict | None, rules: dict, where: str) -> d
 def build_scene(cfg: dict) -> Scene:
     """The ``Scene`` of a config (raises ``vertex_env.SceneError`` naming a bad field)."""
     return Scene.from_dict(cfg["scene"])
+
+
+def flat_layout(dict_space) -> dict:
+    """Where each entry of a Dict space sits in its flattened vector: ``{key: (slice, shape)}``."""
+    out, start = {}, 0
+    for key, sp in dict_space.spaces.items():
+        n = int(np.prod(sp.shape))
+        out[key] = (slice(start, start + n), sp.shape)
+        start += n
+    return out

@@ -22,6 +22,15 @@ def _onset(name, v):
     return (lo, hi)
 
 
+def patch_cells(sim, geom, centre, radius) -> np.ndarray:
+    """The cells whose centre (``geom``, the last measurement) lies within ``radius`` of
+    ``centre`` (minimum image)."""
+    box = np.asarray(sim.tissue.box, float)
+    d = np.asarray(geom.centre)[:len(sim.tissue.zeta)] - centre
+    d -= box * np.round(d / box)
+    return np.flatnonzero(np.hypot(d[:, 0], d[:, 1]) < radius)
+
+
 class DisturbanceEnvV1(NematicEnvV1):
     """Reject a hidden disturbance (``vertex_env/Disturbance-v1``).
 
@@ -121,10 +130,7 @@ class DisturbanceEnvV1(NematicEnvV1):
             sim = engine.sims[i]
             zeta = sim.tissue.zeta
             if p["cells"] is None:  # onset: the patch is the cells near the centre now
-                box = np.asarray(sim.tissue.box, float)
-                d = np.asarray(engine.geoms[i].centre)[:len(zeta)] - p["centre"]
-                d -= box * np.round(d / box)
-                p["cells"] = np.flatnonzero(np.hypot(d[:, 0], d[:, 1]) < cfg["patch_radius"])
+                p["cells"] = patch_cells(sim, engine.geoms[i], p["centre"], cfg["patch_radius"])
             p["saved"] = zeta[p["cells"]].copy()
             zeta[p["cells"]] += cfg["patch_offset"]
 

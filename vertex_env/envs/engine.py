@@ -27,17 +27,8 @@ import numpy as np
 from ..simulation import NumericalInstabilityError, Simulation
 from . import measure as M
 from .bank import StartBank
-from .config import build_scene, whole_steps
+from .config import build_scene, flat_layout, whole_steps
 from .zeta import ZetaMap
-
-def flat_layout(dict_space) -> dict:
-    """Where each entry of a Dict space sits in its flattened vector: ``{key: (slice, shape)}``."""
-    out, start = {}, 0
-    for key, sp in dict_space.spaces.items():
-        n = int(np.prod(sp.shape))
-        out[key] = (slice(start, start + n), sp.shape)
-        start += n
-    return out
 
 
 class StepEngine:

@@ -61,10 +61,6 @@ def task_env(task: str, render_mode=None, config=None, **options):
 
 def _monitored(env_id, options, monitor_file, info_keywords):
     import gymnasium as gym
-
-    from . import register_envs
-
-    register_envs()  # idempotent: the ids exist whatever was imported first
     from stable_baselines3.common.monitor import Monitor
 
     import vertex_env  # noqa: F401  (registers the ids in a fresh subprocess)
@@ -88,10 +84,6 @@ def make(task: str, route: str = "single", num_envs: int = 1, *, seed=None,
 
         return parallel_env(env_id, **options)
     import gymnasium as gym
-
-    from . import register_envs
-
-    register_envs()  # idempotent: the ids exist whatever was imported first
 
     if route == "single":
         return gym.make(env_id, **options)

@@ -34,8 +34,8 @@ import numpy as np
 from gymnasium import spaces
 
 from . import measure as M
-from .config import (ConfigError, build_scene, check_bool, check_choice, check_float, check_int,
-                     check_pair, merge_config, whole_steps)
+from .config import (COMMON_RULES, ConfigError, build_scene, check_bool, check_choice,
+                     check_float, check_int, check_pair, merge_config, whole_steps)
 from .engine import StepEngine, flat_layout
 from .zeta import ZetaMap
 
@@ -51,50 +51,16 @@ def _optional_index(name, v):
     return None if v is None else check_int(name, v, 0, 2**31 - 1)
 
 
-def _regions(name, v):
-    return check_pair(name, v, lambda n, x: check_int(n, x, 1, 64))
-
-
-def _grid(name, v):
-    return check_pair(name, v, lambda n, x: check_int(n, x, 1, 128))
-
-
-def _zeta_range(name, v):
-    lo, hi = check_pair(name, v, lambda n, x: check_float(n, x, -1.0, 1.0))
-    if not lo < hi:
-        raise ConfigError(f"{name} must be (low, high) with low < high, got {v!r}")
-    return (lo, hi)
-
-
-def _failure_dir(name, v):
-    if v is None:
-        return None
-    import os
-
-    if not isinstance(v, (str, os.PathLike)):
-        raise ConfigError(f"{name} must be None or a folder path, got {v!r}")
-    return os.fspath(v)
-
-
+_SHARED = ("control_interval", "warmup", "action_mode", "regions", "region_update", "zeta_range",
+           "grid", "observe_defects", "max_defects", "flat", "failure_penalty", "failure_dir",
+           "render_width")
 V1_RULES = {
-    "control_interval": lambda n, v: check_float(n, v, 0.0, 1e6, lo_open=True),
+    **{key: COMMON_RULES[key] for key in _SHARED},  # the same checks as the -v0 envs
     "start": lambda n, v: check_choice(n, v, ("bank", "lattice")),
-    "warmup": lambda n, v: check_float(n, v, 0.0, 1e7),
     "bank_size": lambda n, v: check_int(n, v, 1, 4096),
     "bank_seed": lambda n, v: check_int(n, v, 0, 2**31 - 1),
     "start_index": _optional_index,
-    "action_mode": lambda n, v: check_choice(n, v, ("regions", "cells")),
-    "regions": _regions,
-    "region_update": lambda n, v: check_choice(n, v, ("step", "reset")),
-    "zeta_range": _zeta_range,
-    "grid": _grid,
     "observe_charge": check_bool,
-    "observe_defects": check_bool,
-    "max_defects": lambda n, v: check_int(n, v, 1, 1024),
-    "flat": check_bool,
-    "failure_penalty": lambda n, v: check_float(n, v, 0.0, 1e9),
-    "failure_dir": _failure_dir,
-    "render_width": lambda n, v: None if v is None else check_int(n, v, 64, 4096),
 }
 RESET_KEYS = ("start_index",)  # what reset(options=) may change for one episode (and task keys)
 
