@@ -295,7 +295,7 @@ def refresh_after_events(tissue, pos, geom, first_event, max_edge, with_shape):
             w = tissue.he_origin[2 * np.int64(tissue.events[k, 7]) + 1]
             if not refresh_around_vertex(tissue, pos, geom, w, max_edge):
                 return BAD_EDGE
-    count = 0
+    count = np.int64(0)  # not the literal 0: see docs/architecture.md, "Specialisations"
     changed = geom.changed_cells
     for k in range(first_event, last):
         for col in range(3, 7):

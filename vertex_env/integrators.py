@@ -16,7 +16,7 @@ import numpy as np
 from vertex_env._jit import kernel
 
 from .mesh.halfedge import COUNTER_STEP
-from .motion import NEEDS_WRAP
+from .motion import NEEDS_WRAP, copy_state
 from .parameters import DT, OK, STEP_UNDERFLOW, TOLERANCE
 from .passes import evaluate_rates, geometry
 
@@ -38,8 +38,7 @@ BS3_E = np.array([2 / 9 - 7 / 24, 1 / 3 - 1 / 4, 4 / 9 - 1 / 3, -1 / 8])
 @kernel
 def combine(pos, tension, k_pos, k_tension, a, stage, dt, out_pos, out_tension):
     """out = state + dt * sum_m a[stage, m] k_m over the stages m < stage."""
-    out_pos[:, :] = pos
-    out_tension[:] = tension
+    copy_state(pos, tension, out_pos, out_tension)
     for m in range(stage):
         w = dt * a[stage, m]
         if w == 0.0:
@@ -69,12 +68,10 @@ def runge_kutta_stages(tissue, geom, work, params, flags, a, n_stages, dt, chunk
 @kernel
 def commit(tissue, work, dt):
     """Take the new state from the stage buffers, keeping the old one for roll-back."""
-    work.pos_prev[:, :] = tissue.pos
-    work.tension_prev[:] = tissue.tension
+    copy_state(tissue.pos, tissue.tension, work.pos_prev, work.tension_prev)
     work.saved[0] = tissue.clock[0]
     work.saved[1] = tissue.counters[COUNTER_STEP]
-    tissue.pos[:, :] = work.stage_pos
-    tissue.tension[:] = work.stage_tension
+    copy_state(work.stage_pos, work.stage_tension, tissue.pos, tissue.tension)
     lx = tissue.box[0]
     ly = tissue.box[1]
     outside = False
@@ -138,7 +135,8 @@ def adaptive_update(tissue, geom, work, params, flags, t_end, chunks):
         dt = dt_max
     for attempt in range(200):
         step = min(dt, t_end - tissue.clock[0])
-        status = runge_kutta_stages(tissue, geom, work, params, flags, BS3_A, 4, step, chunks)
+        status = runge_kutta_stages(tissue, geom, work, params, flags, BS3_A, np.int64(4), step,
+                                    chunks)
         err = np.inf
         if status == OK:
             err = error_norm(tissue, work, BS3_E, 4, step, tolerance)

@@ -10,6 +10,17 @@ NEEDS_WRAP = 0  # index into Work.status: a vertex left the box in the last upda
 
 
 @kernel
+def copy_state(pos, tension, out_pos, out_tension):
+    """out_pos, out_tension = pos, tension, element by element (a slice assignment would
+    compile numba's shape-mismatch error path, several seconds of compile time)."""
+    for v in range(pos.shape[0]):
+        out_pos[v, 0] = pos[v, 0]
+        out_pos[v, 1] = pos[v, 1]
+    for j in range(tension.shape[0]):
+        out_tension[j] = tension[j]
+
+
+@kernel
 def move_vertices(pos, prev, force, dt, lx, ly):
     """pos += dt force over a block of vertices, keeping the old positions; returns how many
     left the box."""

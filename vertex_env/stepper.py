@@ -29,7 +29,7 @@ from vertex_env._jit import inline_kernel, kernel
 from .effects import N_CALL_COUNTERS, NEED_SHAPE, SHAPE_TENSION, T1
 from .geometry import rebuild_cell_row, refresh_after_events, refresh_fan_rows
 from .integrators import ADAPTIVE, EULER, MAX_STAGES, adaptive_update, fixed_rk_update
-from .motion import NEEDS_WRAP
+from .motion import NEEDS_WRAP, copy_state
 from .parallel import MAX_CHUNKS
 from .passes import euler_update, evaluate_rates, first_non_finite_tension, geometry, t1_apply
 from .mesh.halfedge import COUNTER_EVENTS, COUNTER_STEP, wrap_vertices
@@ -92,8 +92,7 @@ def refresh_cell_rows(tissue, geom, first_event):
 
 @kernel
 def rollback(tissue, work):
-    tissue.pos[:, :] = work.pos_prev
-    tissue.tension[:] = work.tension_prev
+    copy_state(work.pos_prev, work.tension_prev, tissue.pos, tissue.tension)
     tissue.clock[0] = work.saved[0]
     tissue.counters[COUNTER_STEP] = np.int64(work.saved[1])
 

@@ -97,7 +97,7 @@ def scan_candidates(alive, lengths, prev_length, l0, cand, tissue, offset):
     grows again, but the junction collapsed, which the rule asks about; ``junction_inverted``).
     The arrays are slices starting at junction ``offset`` of ``tissue``; the loop reads no
     tuple field except in the rare inverted test. Returns the count."""
-    n = 0
+    n = np.int64(0)  # not the literal 0 (a second specialisation of insert_by_length)
     for j in range(alive.shape[0]):
         if alive[j] == 0:
             continue

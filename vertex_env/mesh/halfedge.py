@@ -165,6 +165,6 @@ def wrap_vertices(tissue):
         shift_vertex_frame(tissue, v, kx, ky)
         # floor can leave x == L after rounding; fold that onto 0
         if tissue.pos[v, 0] >= lx:
-            shift_vertex_frame(tissue, v, 1, 0)
+            shift_vertex_frame(tissue, v, np.int64(1), np.int64(0))
         if tissue.pos[v, 1] >= ly:
-            shift_vertex_frame(tissue, v, 0, 1)
+            shift_vertex_frame(tissue, v, np.int64(0), np.int64(1))

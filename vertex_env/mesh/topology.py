@@ -106,7 +106,7 @@ def merge(tissue, j):
     tissue.counters[COUNTER_FREE_V] += 1
     tissue.free_junctions[tissue.counters[COUNTER_FREE_J]] = j
     tissue.counters[COUNTER_FREE_J] += 1
-    log_event(tissue, EVENT_MERGE, a, cell_a, cell_b, cell_c, cell_d, j)
+    log_event(tissue, np.int64(EVENT_MERGE), a, cell_a, cell_b, cell_c, cell_d, j)
     return a
 
 
@@ -169,8 +169,8 @@ def resolve(tissue, v, h1, new_length):
     cell_d = tissue.he_cell[h4]
     if tissue.counters[COUNTER_FREE_V] == 0 or tissue.counters[COUNTER_FREE_J] == 0:
         return -1
-    w = take_nearest_slot(tissue.free_vertices, tissue.counters, COUNTER_FREE_V, v)
-    k = take_nearest_slot(tissue.free_junctions, tissue.counters, COUNTER_FREE_J, h1 >> 1)
+    w = take_nearest_slot(tissue.free_vertices, tissue.counters, np.int64(COUNTER_FREE_V), v)
+    k = take_nearest_slot(tissue.free_junctions, tissue.counters, np.int64(COUNTER_FREE_J), h1 >> 1)
     # direction from the centre of A to the centre of B, both measured from v
     ax, ay = relative_centre(tissue, h1)
     bx, by = relative_centre(tissue, h3)
@@ -218,5 +218,5 @@ def resolve(tissue, v, h1, new_length):
     tissue.vertex_he[v] = h1
     tissue.vertex_he[w] = h3
     tissue.junction_alive[k] = 1
-    log_event(tissue, EVENT_RESOLVE, v, cell_a, cell_b, cell_c, cell_d, k)
+    log_event(tissue, np.int64(EVENT_RESOLVE), v, cell_a, cell_b, cell_c, cell_d, k)
     return k
