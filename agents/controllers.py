@@ -98,14 +98,17 @@ class DisturbanceFeedback(Policy):
     Every step: ``r`` = the elongation grid now minus ``lag`` steps ago, averaged over 3 x 3
     bins, minus its mean over the grid; where ``r`` exceeds ``delta`` the regions holding the
     bins within ``reach`` bins of its maximum are guarded (action ``guard``) for the rest of the
-    episode; every other region gets ``free``. Its parameters are chosen on validation seeds
-    (``docs/control.md``)."""
+    episode, or for ``hold`` steps after their last trigger (a patch that moves,
+    DriftingDisturbance-v1); every other region gets ``free``. Its parameters are chosen on
+    validation seeds (``docs/control.md``)."""
 
     name = "feedback"
 
-    def __init__(self, spec: EnvSpec, delta=0.05, lag=2, free=1.0, guard=-1.0, reach=1):
+    def __init__(self, spec: EnvSpec, delta=0.05, lag=2, free=1.0, guard=-1.0, reach=1,
+                 hold=None):
         super().__init__(spec)
         self.delta, self.lag, self.free, self.guard, self.reach = delta, lag, free, guard, reach
+        self.hold = hold
         gy, gx = spec.grid
         ry, rx = spec.regions
         if gy % ry or gx % rx:
@@ -116,9 +119,12 @@ class DisturbanceFeedback(Policy):
     def reset(self, seed=None):
         self.history = []
         self.guarded = np.zeros(self.spec.regions, bool)
-        self.triggers = []
+        self.last_trigger = np.full(self.spec.regions, -1)
+        self.triggers = []  # the steps (since reset) at which it guarded
+        self.n = -1
 
     def act(self, observation):
+        self.n += 1
         e = self.spec.field(observation, "elongation").astype(float)
         self.history.append(e)
         if len(self.history) > self.lag:
@@ -127,11 +133,15 @@ class DisturbanceFeedback(Policy):
             if r.max() > self.delta:
                 gy, gx = r.shape
                 y, x = np.unravel_index(int(np.argmax(r)), r.shape)
-                self.triggers.append(len(self.history) - 1)
+                self.triggers.append(self.n)
                 for dy in range(-self.reach, self.reach + 1):
                     for dx in range(-self.reach, self.reach + 1):
-                        self.guarded[((y + dy) % gy) // self.by, ((x + dx) % gx) // self.bx] = True
+                        region = ((y + dy) % gy) // self.by, ((x + dx) % gx) // self.bx
+                        self.guarded[region] = True
+                        self.last_trigger[region] = self.n
             self.history = self.history[-self.lag:]
+        if self.hold is not None:
+            self.guarded &= self.n - self.last_trigger < self.hold
         return np.where(self.guarded, self.guard, self.free).astype(np.float32)
 
 

@@ -30,14 +30,18 @@ FEEDBACK_GRIDS = {
     "vertex_env/Disturbance-v1": ("DisturbanceFeedback",
                                   {"delta": (0.04, 0.05), "free": (1.0, 0.5), "reach": (1,)}),
 }
+# with a drifting patch (env option patch_speed > 0) the guard may also expire
+DRIFT_GRID = {"hold": (4, 8, None)}
 
 
-def run(task, out, select, check, progress=print) -> dict:
-    kw = {"bank_seed": VALIDATION_BANK}
+def run(task, out, select, check, progress=print, env_kwargs=None) -> dict:
+    kw = {**(env_kwargs or {}), "bank_seed": VALIDATION_BANK}
     progress(f"{task}: open-loop search over {len(open_loop_basis())} schedules on seeds "
              f"{select.start}-{select.stop - 1}")
     best, sched, means = best_open_loop(task, kw, select)
     cls_name, grid = FEEDBACK_GRIDS[task]
+    if kw.get("patch_speed", 0) > 0:
+        grid = {**grid, **DRIFT_GRID}
     cls = FEEDBACK[cls_name]
     fb_means = {}
     for values in itertools.product(*grid.values()):
@@ -59,7 +63,7 @@ def run(task, out, select, check, progress=print) -> dict:
              f"{'passes' if iv.low > 0 else 'FAILS'}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    record = {"task": task, "open_loop": best, "feedback": {"class": cls_name, "params": fb_params},
+    record = {"task": task, "env_kwargs": env_kwargs or {}, "open_loop": best, "feedback": {"class": cls_name, "params": fb_params},
               "selection": {"bank_seed": VALIDATION_BANK, "seeds": [select.start, select.stop - 1],
                             "open_loop_means": means, "feedback_means": fb_means},
               "check": {"bank_seed": VALIDATION_BANK, "seeds": [check.start, check.stop - 1],
@@ -82,8 +86,11 @@ def main(argv=None):
     p.add_argument("--out", required=True)
     p.add_argument("--select", default="2000-2015", help="selection seeds A-B (bank 1)")
     p.add_argument("--check", default="2100-2149", help="seeds of the task test A-B (bank 1)")
+    p.add_argument("--env-kwargs", default="{}", help="JSON options of the task, e.g. "
+                   '\'{"patch_speed": 0.5}\' (a drifting patch: fails the test)')
     a = p.parse_args(argv)
-    run(a.task, a.out, parse_seeds(a.select), parse_seeds(a.check))
+    run(a.task, a.out, parse_seeds(a.select), parse_seeds(a.check),
+        env_kwargs=json.loads(a.env_kwargs))
 
 
 if __name__ == "__main__":

@@ -58,6 +58,19 @@ def test_disturbance_feedback_guards_where_the_tissue_stretches():
     assert np.all(pol.act(_obs(base)) == 1.0)
 
 
+def test_feedback_guard_expires_after_hold_steps():
+    pol = DisturbanceFeedback(spec(), delta=0.05, lag=2, hold=2)
+    base = np.full((8, 8), 0.4)
+    for _ in range(3):
+        pol.act(_obs(base))
+    bump = base.copy()
+    bump[4:7, 1:4] += 0.3  # one jump: triggers while it is within the lag
+    trig = [bool((pol.act(_obs(bump)) == -1.0).any()) for _ in range(5)]
+    assert trig[0] and trig[1]            # guarded at the trigger steps
+    assert not any(trig[3:])              # and released hold = 2 steps after the last one
+    assert pol.triggers and pol.triggers[0] == 3  # steps counted since reset
+
+
 def _result(name, values, seeds):
     return Result(name, [{"seed": s, "return": v, "final_S": 0.0, "final_S_direction": math.nan,
                           "final_distance": math.nan, "failed": 0.0, "success": 1.0}

@@ -101,3 +101,22 @@ def test_elongation_rate_is_the_change_of_the_grid():
     assert np.abs(steps[-1][0]["elongation_rate"]).max() > 0
     assert "elongation_rate" not in make(observe_rate=False).observation_space.spaces
 
+
+
+def test_a_drifting_patch_moves_and_the_material_task_is_unchanged():
+    still, drift = make(), make(patch_speed=0.5)
+    rs, rd = rollout(still, 5), rollout(drift, 5)
+    same(rs[2][0], rd[2][0])  # before the onset the two are the same episode
+    centres = np.array([info["patch_centre"] for _, info in rd[3:]])
+    box = np.asarray(drift.unwrapped.sim.tissue.box, float)
+    step = centres[1:] - centres[:-1]
+    step -= box * np.round(step / box)
+    np.testing.assert_allclose(np.hypot(step[:, 0], step[:, 1]), 0.5, rtol=1e-12)
+    fixed = np.array([info["patch_centre"] for _, info in rs[3:]])
+    assert np.all(fixed == fixed[0])  # patch_speed = 0: where it was drawn
+    np.testing.assert_array_equal(rs[3][1]["patch_centre"], rd[3][1]["patch_centre"])
+
+
+def test_bad_patch_speed_raises():
+    with pytest.raises(ConfigError):
+        make(patch_speed=-1.0)

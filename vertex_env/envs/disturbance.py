@@ -60,7 +60,11 @@ class DisturbanceEnvV1(NematicEnvV1):
     ## Options
 
     ``patch_offset`` (0.3), ``patch_radius`` (3.0), ``onset`` ((5, 25): first step, last + 1),
-    ``disturbance`` (True; False: the same task without the patch), ``observe_rate`` (True: the
+    ``disturbance`` (True; False: the same task without the patch), ``patch_speed`` (0: the
+    patch is material; v > 0: its centre drifts at v length units per control step in a
+    direction drawn at reset, wrapping around the box, and the patch is whichever cells lie
+    within ``patch_radius`` of it at each step; with v = 0.5 the task fails the test of a task,
+    docs/control.md, so no id is registered for it), ``observe_rate`` (True: the
     observation has ``elongation_rate`` (gy, gx), the change of the ``elongation`` grid over the
     last control step, 0 at reset: the patch shows as a local rise). The scene uses
     ``crossings="collapse"`` (every -v1 scene may; without the patch the folds it collapses
@@ -74,6 +78,7 @@ class DisturbanceEnvV1(NematicEnvV1):
         "patch_radius": lambda n, v: check_float(n, v, 0.0, 1e3, lo_open=True),
         "onset": _onset,
         "disturbance": check_bool,
+        "patch_speed": lambda n, v: check_float(n, v, 0.0, 10.0),
         "observe_rate": check_bool,
     }
     task_reset_keys = ()
@@ -84,7 +89,7 @@ class DisturbanceEnvV1(NematicEnvV1):
         cfg["scene"] = {**cfg["scene"], "crossings": "collapse"}
         cfg["reward_weights"] = {"order": 1.0, "gain": 0.0, "activity": 0.5}
         cfg.update(patch_offset=0.3, patch_radius=3.0, onset=(5, 25), disturbance=True,
-                   observe_rate=True)
+                   patch_speed=0.0, observe_rate=True)
         return cfg
 
     @classmethod
@@ -116,7 +121,10 @@ class DisturbanceEnvV1(NematicEnvV1):
         lo, hi = cfg["onset"]
         params.update(onset=int(rng.integers(lo, hi)),
                       centre=rng.uniform(0.0, 1.0, 2) * np.asarray(scene.box, float),
-                      cells=None, saved=None)
+                      cells=None, saved=None, now=None)
+        if cfg["patch_speed"] > 0:  # drawn only then: the material task's draws stay as they were
+            angle = rng.uniform(0.0, 2.0 * np.pi)
+            params["heading"] = np.array([np.cos(angle), np.sin(angle)])
         return params
 
     @classmethod
@@ -129,8 +137,13 @@ class DisturbanceEnvV1(NematicEnvV1):
                 continue
             sim = engine.sims[i]
             zeta = sim.tissue.zeta
-            if p["cells"] is None:  # onset: the patch is the cells near the centre now
-                p["cells"] = patch_cells(sim, engine.geoms[i], p["centre"], cfg["patch_radius"])
+            speed = cfg["patch_speed"]
+            if p["cells"] is None or speed > 0:  # the cells near the patch's centre now
+                box = np.asarray(sim.tissue.box, float)
+                travelled = speed * (engine.step_count[i] - p["onset"])
+                p["now"] = (p["centre"] + travelled * p["heading"]) % box if speed > 0 \
+                    else p["centre"]
+                p["cells"] = patch_cells(sim, engine.geoms[i], p["now"], cfg["patch_radius"])
             p["saved"] = zeta[p["cells"]].copy()
             zeta[p["cells"]] += cfg["patch_offset"]
 
@@ -146,7 +159,8 @@ class DisturbanceEnvV1(NematicEnvV1):
         ps = engine.params
         return {"disturbance_on": np.array([p["cells"] is not None for p in ps]),
                 "onset_step": np.array([p["onset"] for p in ps], np.int64),
-                "patch_centre": np.array([p["centre"] for p in ps], float),
+                "patch_centre": np.array([p["centre"] if p["now"] is None else p["now"]
+                                          for p in ps], float),
                 "patch_cells": np.array([0 if p["cells"] is None else len(p["cells"])
                                          for p in ps], np.int64)}
 
@@ -154,10 +168,10 @@ class DisturbanceEnvV1(NematicEnvV1):
     def task_info(cls, engine, i, out) -> dict:
         p = engine.params[i]
         return {"disturbance_on": p["cells"] is not None, "onset_step": p["onset"],
-                "patch_centre": p["centre"].copy(),
+                "patch_centre": (p["centre"] if p["now"] is None else p["now"]).copy(),
                 "patch_cells": 0 if p["cells"] is None else len(p["cells"])}
 
     def render_target(self):
-        """The patch's centre once it is on (the frames show it; the observation does not)."""
+        """The patch's centre (where it is now) once it is on (the frames show it; the observation does not)."""
         p = self.engine.params[0]
-        return None if p is None or p["cells"] is None else p["centre"]
+        return None if p is None or p["cells"] is None else p["now"]
