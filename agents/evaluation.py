@@ -44,6 +44,7 @@ import argparse
 import csv
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -188,7 +189,8 @@ def sb3_policy(model, name="ppo", deterministic=True, normalizer=None):
 
 def load_run(path, algo=None):
     """A saved model and the ``VecNormalize`` statistics saved beside it: for ``DIR/model.zip``
-    ``DIR/vecnormalize.pkl``, for ``DIR/best_model.zip`` ``DIR/best_vecnormalize.pkl``; a run
+    ``DIR/vecnormalize.pkl``, for ``DIR/best_model.zip`` ``DIR/best_vecnormalize.pkl``, for a
+    checkpoint ``DIR/checkpoints/ppo_N_steps.zip`` SB3's ``ppo_vecnormalize_N_steps.pkl``; a run
     folder means its best model (or the final one). Returns (model, normalizer or None, path)."""
     from agents.training import load_normalizer
 
@@ -197,9 +199,20 @@ def load_run(path, algo=None):
         path = path / "best_model.zip" if (path / "best_model.zip").exists() else \
             path / "model.zip"
     stem = path.stem
+    checkpoint = re.fullmatch(r"(\w+?)_(\d+)_steps", stem)
     stats = path.with_name("best_vecnormalize.pkl" if stem == "best_model" else
-                           "vecnormalize.pkl" if stem == "model" else f"{stem}_vecnormalize.pkl")
+                           "vecnormalize.pkl" if stem == "model" else
+                           f"{checkpoint[1]}_vecnormalize_{checkpoint[2]}_steps.pkl" if checkpoint
+                           else f"{stem}_vecnormalize.pkl")
     return load_sb3(path, algo), load_normalizer(stats), path
+
+
+def run_config_of(file: Path):
+    """The ``run_config.json`` of a model file: beside it, or one folder up for a checkpoint."""
+    for folder in (file.parent, file.parent.parent):
+        if (folder / "run_config.json").exists():
+            return folder / "run_config.json"
+    return None
 
 
 def parse_seeds(text: str) -> range:
@@ -405,14 +418,18 @@ def main(argv=None):
     model_names = []
     for path in a.model:
         model, norm, file = load_run(path)
-        cfg = file.with_name("run_config.json")
-        if cfg.exists():
+        cfg = run_config_of(file)
+        if cfg is not None:
             run = json.loads(cfg.read_text())
+            if norm is None and run.get("hyperparams", {}).get("normalize") is not None:
+                raise SystemExit(f"{file}: trained with VecNormalize, but its statistics are "
+                                 "not beside it; evaluating without them would be meaningless")
             env_kwargs = {**run["env_kwargs"], **env_kwargs}
             a.marl = a.marl or run.get("marl", False)
             marl_kwargs = run.get("marl_kwargs", {})
             a.env = run.get("env", a.env)
         name = f"{file.parent.parent.name}/{file.parent.name}" if file.stem == "best_model" \
+            else f"{file.parent.parent.name}/{file.stem}" if file.parent.name == "checkpoints" \
             else f"{file.parent.name}/{file.stem}"
         policies[name] = sb3_policy(model, name, normalizer=norm)
         model_names.append(name)

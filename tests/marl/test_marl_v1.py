@@ -8,6 +8,7 @@ import pytest
 from pettingzoo.test import api_test, parallel_api_test
 
 import vertex_env
+from vertex_env.periodic import minimum_image
 from vertex_env.marl import VertexParallelEnvV1, defect_placement_v1, local, nematic_v1
 
 TASKS = ("vertex_env/Nematic-v1", "vertex_env/NematicDirected-v1",
@@ -73,7 +74,7 @@ def test_observations_are_windows_of_the_task_observation(task):
     if "target" in task_obs:
         box = u.scene.box
         centres = local.region_centres(box, (2, 2))
-        d = local.min_image(u.episode_parameters["target"] - centres, box) / (box / 2)
+        d = minimum_image(u.episode_parameters["target"] - centres, box) / (box / 2)
         for k, agent in enumerate(env.possible_agents):
             np.testing.assert_allclose(obs[agent]["target_offset"], d[k], atol=1e-6)
 

@@ -17,26 +17,15 @@ compares the two on warmed-up tissues. ``placement`` adds what DefectPlacement-v
 distance from the target to the nearest +1 defect, the defect rows of the observation, the
 placement term.
 """
-import numba
 import numpy as np
 from numba import prange
-from vertex_env._jit import inline_kernel, kernel
+from vertex_env._jit import kernel, parallel_kernel
 
-parallel_kernel = numba.njit(cache=True, error_model="numpy", parallel=True)
+from ..observables.defects import pseudo_angle, ring_winding
+from ..periodic import min_image_1d
 
 STRAGGLER_RATIO = 2  # as observables.defects: a group touching one this many times larger joins it
 RING_CAPACITY = 96   # cells within distance 3 of a vertex (about 30 in a hexagonal tissue)
-
-
-@inline_kernel
-def _min_image(d, length):
-    return d - length * np.rint(d / length)
-
-
-@inline_kernel
-def _pseudo_angle(dx, dy):
-    p = dy / (abs(dx) + abs(dy) + 1e-300)
-    return p + (dx < 0.0) * (2.0 - 2.0 * p)
 
 
 @kernel
@@ -69,7 +58,6 @@ def local_defects(he_origin, he_prev, he_cell, vertex_he, pos, box, cell_edges, 
     ly = box[1]
     ilx = 1.0 / lx
     ily = 1.0 / ly
-    ipi = 1.0 / np.pi
     # work space, carved out of the two scratch arrays
     wlist = scratch_i[0:nv]
     windex = scratch_i[nv:2 * nv]
@@ -101,8 +89,8 @@ def local_defects(he_origin, he_prev, he_cell, vertex_he, pos, box, cell_edges, 
         windex[v] = -1
         if vertex_he[v] < 0:
             continue
-        dx = _min_image(pos[v, 0] - tx, lx)
-        dy = _min_image(pos[v, 1] - ty, ly)
+        dx = min_image_1d(pos[v, 0] - tx, lx)
+        dy = min_image_1d(pos[v, 1] - ty, ly)
         if dx * dx + dy * dy <= r2:
             wlist[nw] = v
             windex[v] = nw
@@ -157,7 +145,7 @@ def local_defects(he_origin, he_prev, he_cell, vertex_he, pos, box, cell_edges, 
             c = near[s + j]
             dx = centre[c, 0] - px
             dy = centre[c, 1] - py
-            key[j] = _pseudo_angle(dx - lx * np.rint(dx * ilx), dy - ly * np.rint(dy * ily))
+            key[j] = pseudo_angle(dx - lx * np.rint(dx * ilx), dy - ly * np.rint(dy * ily))
         descents = 1 if key[0] < key[m - 1] else 0
         lowest = 0
         for j in range(m - 1):
@@ -184,24 +172,9 @@ def local_defects(he_origin, he_prev, he_cell, vertex_he, pos, box, cell_edges, 
                     t -= 1
                 key[t] = a
                 near[s + t] = c
-        n = 0
-        first = 0.0
-        last = 0.0
-        turns = 0.0
-        for j in range(m):
-            p = psi[near[s + j]]
-            if np.isnan(p):
-                continue
-            if n == 0:
-                first = p
-            else:
-                turns += np.rint((p - last) * ipi)
-            last = p
-            n += 1
-        if n < 3:
-            continue
-        turns += np.rint((first - last) * ipi)
-        q2[v] = -np.int64(turns)
+        defined, q = ring_winding(psi, near, s, m)
+        if defined:
+            q2[v] = q
     # ---- merge same-charge vertices, densest first
     nq = 0
     for i in range(nw):
@@ -264,8 +237,8 @@ def local_defects(he_origin, he_prev, he_cell, vertex_he, pos, box, cell_edges, 
                 label[u] = nd
                 members[nm] = u
                 nm += 1
-                sx += _min_image(pos[u, 0] - pos[v, 0], lx)
-                sy += _min_image(pos[u, 1] - pos[v, 1], ly)
+                sx += min_image_1d(pos[u, 0] - pos[v, 0], lx)
+                sy += min_image_1d(pos[u, 1] - pos[v, 1], ly)
         count = nm - d_off[nd]
         x = pos[v, 0] + sx / count
         y = pos[v, 1] + sy / count
@@ -275,8 +248,8 @@ def local_defects(he_origin, he_prev, he_cell, vertex_he, pos, box, cell_edges, 
         best_r2 = np.inf
         for j in range(d_off[nd], nm):
             u = members[j]
-            dx = _min_image(pos[u, 0] - x, lx)
-            dy = _min_image(pos[u, 1] - y, ly)
+            dx = min_image_1d(pos[u, 0] - x, lx)
+            dy = min_image_1d(pos[u, 1] - y, ly)
             if dx * dx + dy * dy < best_r2:
                 best_r2 = dx * dx + dy * dy
                 best = u
@@ -287,8 +260,8 @@ def local_defects(he_origin, he_prev, he_cell, vertex_he, pos, box, cell_edges, 
             c = near[j]
             if np.isnan(psi[c]):
                 continue
-            dx = _min_image(centre[c, 0] - x, lx)
-            dy = _min_image(centre[c, 1] - y, ly)
+            dx = min_image_1d(centre[c, 0] - x, lx)
+            dy = min_image_1d(centre[c, 1] - y, ly)
             rr = dx * dx + dy * dy
             if rr == 0.0:
                 continue

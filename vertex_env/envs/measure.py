@@ -36,15 +36,12 @@ Layouts (the ``CI_*``, ``CF_*``, ``OUT_*`` and ``R_*`` names index the arrays):
   cells) and the sum and count of n_c . u (cells with a director), and sum |q| of the charged
   vertices in the region (by position) farther than the radius from the target.
 """
-import numba
 import numpy as np
 from numba import prange
-from vertex_env._jit import inline_kernel, kernel
+from vertex_env._jit import inline_kernel, kernel, parallel_kernel
 
 from ..geometry import compute_geometry
-
-# the one kernel here that runs over replicas in parallel (threads go to the replicas)
-parallel_kernel = numba.njit(cache=True, error_model="numpy", parallel=True)
+from ..observables.order import junction_pair
 
 (CI_GY, CI_GX, CI_RY, CI_RX, CI_NEMATIC, CI_ELONGATION, CI_ZETA, CI_CHARGE,
  CI_REBIN, CI_TASK) = range(10)
@@ -176,15 +173,9 @@ def measure_arrays(he_cell, he_prev, junction_alive, vertex_he, pos, box, zeta, 
     for j in range(junction_alive.shape[0]):
         if junction_alive[j] == 0:
             continue
-        a = he_cell[2 * j]
-        b = he_cell[2 * j + 1]
-        ax = director[a, 0]
-        ay = director[a, 1]
-        bx = director[b, 0]
-        by = director[b, 1]
-        if (ax == 0.0 and ay == 0.0) or (bx == 0.0 and by == 0.0):
+        defined, p, a, b = junction_pair(he_cell, director, j)
+        if not defined:
             continue
-        p = ax * bx + ay * by
         total += p
         pairs += 1
         ra = cell_region[a]

@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from ..envs.base import MAX_CHARGE
+from ..periodic import minimum_image
 
 
 # ---------------------------------------------------------------------------- windows
@@ -44,9 +45,14 @@ def region_centres(box, regions):
     return np.stack([(j + 0.5) * box[0] / rx, (i + 0.5) * box[1] / ry], axis=1)
 
 
-def min_image(d, box):
-    """Minimum-image displacements ``d[..., 2]`` on the periodic box."""
-    return d - box * np.round(d / box)
+def agent_info(info, k, terms, task_reward, regions) -> dict:
+    """Agent ``k``'s info: the task's ``info`` with its own reward terms, the task reward and
+    its region (row, column)."""
+    out = dict(info)
+    out["reward_terms"] = dict(terms)
+    out["task_reward"] = float(task_reward)
+    out["region"] = divmod(k, regions[1])
+    return out
 
 
 def local_defect_tables(found, centres, half, box, rows):
@@ -63,7 +69,7 @@ def local_defect_tables(found, centres, half, box, rows):
     if found is None or len(found) == 0:
         return table, mask
     p = np.stack([found["x"], found["y"]], axis=1)
-    d = min_image(p[None, :, :] - centres[:, None, :], box)  # (n, D, 2)
+    d = minimum_image(p[None, :, :] - centres[:, None, :], box)  # (n, D, 2)
     inside = (np.abs(d[..., 0]) <= half[0]) & (np.abs(d[..., 1]) <= half[1])
     dist = np.hypot(d[..., 0], d[..., 1])
     charge = np.clip(found["charge"], -MAX_CHARGE, MAX_CHARGE)

@@ -22,6 +22,7 @@ from ..envs.base import KIND_CODES, flat_layout
 from ..envs.config import SCENE_FIELDS, ConfigError, check_bool, check_choice, check_int
 from ..envs.defect_placement import DefectPlacementEnv
 from ..envs.nematic import NematicEnv
+from ..periodic import minimum_image
 from . import local
 
 # options of the multi-agent layer (every other option goes to the task env)
@@ -298,11 +299,7 @@ class VertexParallelEnv(ParallelEnv):
         return obs_out, rewards, terms_d, truncs_d, infos
 
     def _agent_info(self, info, k, terms, task_reward):
-        out = dict(info)
-        out["reward_terms"] = dict(terms)
-        out["task_reward"] = float(task_reward)
-        out["region"] = divmod(k, self.regions[1])
-        return out
+        return local.agent_info(info, k, terms, task_reward, self.regions)
 
     # ================================================================== observations
     def _observations(self, task_obs) -> dict:
@@ -323,7 +320,7 @@ class VertexParallelEnv(ParallelEnv):
         if "direction" in sp:
             per["direction"] = np.broadcast_to(task_obs["direction"], (n, 2))
         if "target_offset" in sp:
-            d = local.min_image(self.task.target[None, :] - self._centres, self._box)
+            d = minimum_image(self.task.target[None, :] - self._centres, self._box)
             per["target_offset"] = np.clip(d / (self._box / 2.0), -1.0, 1.0)
         flat = self.marl_config["flat"]
         out = {}

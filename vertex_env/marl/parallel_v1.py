@@ -23,6 +23,7 @@ from pettingzoo import ParallelEnv
 from ..envs import factory
 from ..envs.config import ConfigError, check_bool, check_choice, check_float, check_int
 from ..envs.v1 import DefectPlacementEnvV1, NematicEnvV1
+from ..periodic import minimum_image
 from . import local
 
 MARL_RULES = {
@@ -252,7 +253,7 @@ class VertexParallelEnvV1(ParallelEnv):
         params = self.task.episode_parameters
         offsets = self._source[self._D + n:self._D + 3 * n].reshape(n, 2)
         if "target" in params:
-            d = local.min_image(np.asarray(params["target"])[None, :] - self._centres, box)
+            d = minimum_image(np.asarray(params["target"])[None, :] - self._centres, box)
             offsets[:] = np.clip(d / (box / 2.0), -1.0, 1.0)
         self._prev_local = self._local_order() if self._is_nematic else None
         obs = self._observations()
@@ -311,11 +312,7 @@ class VertexParallelEnvV1(ParallelEnv):
         return obs, rew, term, trunc, infos
 
     def _agent_info(self, info, k, terms, task_reward):
-        out = dict(info)
-        out["reward_terms"] = dict(terms)
-        out["task_reward"] = float(task_reward)
-        out["region"] = divmod(k, self.regions[1])
-        return out
+        return local.agent_info(info, k, terms, task_reward, self.regions)
 
     # ================================================================== observations
     def observations_array(self) -> np.ndarray:

@@ -70,7 +70,7 @@ Defect.__doc__ = """One merged defect: ``charge`` (+-1/2, +-1, ...), position ``
 
 
 @inline_kernel
-def _pseudo_angle(dx, dy):
+def pseudo_angle(dx, dy):
     """A cheap, branch-free monotone stand-in for the angle of (dx, dy), in [-1, 3).
 
     p = dy / (|dx| + |dy|) grows with the angle on [-pi/2, pi/2] (dx >= 0); 2 - p continues it
@@ -79,6 +79,32 @@ def _pseudo_angle(dx, dy):
     """
     p = dy / (abs(dx) + abs(dy) + 1e-300)
     return p + (dx < 0.0) * (2.0 - 2.0 * p)
+
+
+@inline_kernel
+def ring_winding(psi, ring, s, m):
+    """(defined, 2q): the director angle ``psi`` of the cells ``ring[s:s + m]``, in ring order,
+    turns by q full turns of the director (2q half-turns, an integer); NaN angles (cells too
+    round to have a director) are skipped, and fewer than 3 defined leaves it undefined."""
+    ipi = 1.0 / np.pi
+    n = 0
+    first = 0.0
+    last = 0.0
+    turns = 0.0
+    for k in range(m):
+        p = psi[ring[s + k]]
+        if np.isnan(p):
+            continue
+        if n == 0:
+            first = p
+        else:
+            turns += np.rint((p - last) * ipi)
+        last = p
+        n += 1
+    if n < 3:
+        return False, np.int64(0)
+    turns += np.rint((first - last) * ipi)
+    return True, -np.int64(turns)
 
 
 @inline_kernel
@@ -103,7 +129,6 @@ def _ring_charges(pos, box, centre, psi, vertex_he, layer_off, ring_order, q2):
     ly = box[1]
     ilx = 1.0 / lx
     ily = 1.0 / ly
-    ipi = 1.0 / np.pi
     size = 64
     for v in range(vertex_he.shape[0]):
         size = max(size, layer_off[v, 3] - layer_off[v, 2])
@@ -120,7 +145,7 @@ def _ring_charges(pos, box, centre, psi, vertex_he, layer_off, ring_order, q2):
         py = pos[v, 1]
         for k in range(m):
             c = ring_order[s + k]
-            key[k] = _pseudo_angle(min_image_scaled_1d(centre[c, 0] - px, lx, ilx),
+            key[k] = pseudo_angle(min_image_scaled_1d(centre[c, 0] - px, lx, ilx),
                                    min_image_scaled_1d(centre[c, 1] - py, ly, ily))
         descents = 1 if _before(key[0], ring_order[s], key[m - 1], ring_order[s + m - 1]) else 0
         for k in range(m - 1):
@@ -137,24 +162,9 @@ def _ring_charges(pos, box, centre, psi, vertex_he, layer_off, ring_order, q2):
                     i -= 1
                 key[i] = a
                 ring_order[s + i] = c
-        n = 0
-        first = 0.0
-        last = 0.0
-        turns = 0.0
-        for k in range(m):
-            p = psi[ring_order[s + k]]
-            if np.isnan(p):
-                continue
-            if n == 0:
-                first = p
-            else:
-                turns += np.rint((p - last) * ipi)
-            last = p
-            n += 1
-        if n < 3:
-            continue
-        turns += np.rint((first - last) * ipi)
-        q2[v] = -int(turns)
+        defined, q = ring_winding(psi, ring_order, s, m)
+        if defined:
+            q2[v] = q
 
 
 @kernel

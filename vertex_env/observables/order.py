@@ -4,9 +4,24 @@ With unit nematics n_c = (cos 2psi_c, sin 2psi_c), cos 2 beta_{c,c'} = n_c . n_c
 trigonometry. Pairs with a director-less cell are left out (docs/model.md); S is NaN if none is left.
 """
 import numpy as np
-from vertex_env._jit import kernel
+from vertex_env._jit import inline_kernel, kernel
 
 from .fields import director_angles
+
+
+@inline_kernel
+def junction_pair(he_cell, nematic, j):
+    """(defined, cos 2 beta, cell a, cell b) of the two cells of junction ``j``; undefined when
+    either has no director (a zero nematic)."""
+    a = he_cell[2 * j]
+    b = he_cell[2 * j + 1]
+    ax = nematic[a, 0]
+    ay = nematic[a, 1]
+    bx = nematic[b, 0]
+    by = nematic[b, 1]
+    if (ax == 0.0 and ay == 0.0) or (bx == 0.0 and by == 0.0):
+        return False, 0.0, a, b
+    return True, ax * bx + ay * by, a, b
 
 
 @kernel
@@ -16,16 +31,10 @@ def _pair_order(he_cell, junction_alive, nematic):
     for j in range(junction_alive.shape[0]):
         if junction_alive[j] == 0:
             continue
-        a = he_cell[2 * j]
-        b = he_cell[2 * j + 1]
-        ax = nematic[a, 0]
-        ay = nematic[a, 1]
-        bx = nematic[b, 0]
-        by = nematic[b, 1]
-        if (ax == 0.0 and ay == 0.0) or (bx == 0.0 and by == 0.0):
-            continue
-        total += ax * bx + ay * by
-        n += 1
+        defined, p, a, b = junction_pair(he_cell, nematic, j)
+        if defined:
+            total += p
+            n += 1
     return total, n
 
 
