@@ -429,7 +429,8 @@ def main(argv=None):
             marl_kwargs = run.get("marl_kwargs", {})
             a.env = run.get("env", a.env)
         name = f"{file.parent.parent.name}/{file.parent.name}" if file.stem == "best_model" \
-            else f"{file.parent.parent.name}/{file.stem}" if file.parent.name == "checkpoints" \
+            else f"{file.parents[2].name}/{file.parents[1].name}/{file.stem}" \
+            if file.parent.name == "checkpoints" \
             else f"{file.parent.name}/{file.stem}"
         policies[name] = sb3_policy(model, name, normalizer=norm)
         model_names.append(name)

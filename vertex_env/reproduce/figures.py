@@ -68,6 +68,7 @@ def provenance(path) -> dict:
     out = "" if folder == Path(f"runs/reproduce-{preset}") else f" --out {folder}"
     lo, hi = meta["t_end_stored"]
     return dict(part=part, preset=preset, size=meta.get("size"), n_runs=meta["n_runs"],
+                n_stopped=meta.get("n_stopped", 0),
                 t_end=f"{lo:g}" if lo == hi else f"{lo:g}..{hi:g}",
                 core_hours=meta["cpu_s"] / 3600.0,
                 command=f"vertex-env reproduce --{preset} --only {part}{out}")
@@ -76,6 +77,8 @@ def provenance(path) -> dict:
 def caption_line(path) -> str:
     p = provenance(path)
     runs = f"{p['n_runs']} run{'s' if p['n_runs'] != 1 else ''}"
+    if p["n_stopped"]:
+        runs += f" ({p['n_stopped']} stopped early on a crossing)"
     return (f"{p['size']}x{p['size']}, {runs} to t = {p['t_end']}; measured cost "
             f"{p['core_hours']:.3g} core-hours; rerun: {p['command']}")
 

@@ -389,6 +389,8 @@ def file_meta(path) -> dict:
         runs = [g for g in f.get("runs", {}).values() if bool(g.attrs.get("complete", False))]
         meta["cpu_s"] = float(sum(float(g.attrs.get("cpu_s", 0.0)) for g in runs))
         meta["n_runs"] = len(runs)
+        # finished, but stopped before their end time (a crossing the T1 rule did not undo)
+        meta["n_stopped"] = sum(str(g.attrs.get("status", "")) == "failed" for g in runs)
         ends = [float(g.attrs["t_end"]) for g in runs]
         meta["t_end_stored"] = (min(ends), max(ends)) if ends else (np.nan, np.nan)
     return meta
