@@ -8,7 +8,19 @@
 """
 from .baselines import (BASELINES, ConstantZeta, EnvSpec, FeedbackController, Policy, RandomZeta,
                         SB3Policy, make_policy)
-from .evaluation import Result, compare, evaluate, markdown_table, mean_ci, write_report
+
+_EVALUATION = ("Result", "compare", "evaluate", "markdown_table", "mean_ci", "write_report")
+
+
+def __getattr__(name):
+    """The evaluation names load ``agents.evaluation`` on first use, so that
+    ``python -m agents.evaluation`` does not find it imported already (runpy warns then)."""
+    if name in _EVALUATION:
+        from . import evaluation
+
+        return getattr(evaluation, name)
+    raise AttributeError(f"module 'agents' has no attribute {name!r}")
+
 
 __all__ = ["BASELINES", "ConstantZeta", "RandomZeta", "FeedbackController", "SB3Policy", "Policy",
            "EnvSpec", "make_policy", "evaluate", "compare", "Result", "markdown_table", "mean_ci",
