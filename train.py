@@ -214,8 +214,12 @@ def train_one(a, seed, hyper, kw, out) -> dict:
             from agents.controllers import reference_policies
 
             expert = reference_policies(a.imitate)["feedback"]
-            obs, acts = imitation.expert_data(a.env, train_kw, expert, a.imitate_episodes,
-                                              10_000 * (seed + 1))
+            if a.marl:
+                obs, acts = imitation.expert_data_marl(a.env, train_kw, marl_kwargs, expert,
+                                                       a.imitate_episodes, 10_000 * (seed + 1))
+            else:
+                obs, acts = imitation.expert_data(a.env, train_kw, expert, a.imitate_episodes,
+                                                  10_000 * (seed + 1))
             record["imitation"] = {"references": a.imitate, "episodes": a.imitate_episodes,
                                    **imitation.pretrain(model, obs, acts, seed=seed)}
             (out / "run_config.json").write_text(json.dumps(record, indent=2, default=str))

@@ -37,6 +37,37 @@ def expert_data(env_id, env_kwargs, make_expert, episodes, seed):
     return np.array(obs_all, np.float32), np.array(act_all, np.float32)
 
 
+def expert_data_marl(env_id, env_kwargs, marl_kwargs, make_expert, episodes, seed):
+    """The multi-agent form of ``expert_data``: the expert acts on the task's observation of the
+    whole tissue (``state()`` of the parallel env: the single-agent flat observation), and each
+    agent's sample is (its own observation, the expert's action for its region). Returns
+    (observations (N * agents, d), actions (N * agents, 1))."""
+    from .evaluation import make_env
+
+    single = make_env(env_id, {**env_kwargs, "flat": True})
+    env = make_env(env_id, env_kwargs, marl=True, marl_kwargs={**marl_kwargs, "flat": True})
+    obs_all, act_all = [], []
+    try:
+        expert = make_expert(single)
+        for k in range(episodes):
+            expert.reset(seed + k)
+            obs, _ = env.reset(seed=seed + k)
+            while env.agents:
+                a = np.asarray(expert.act(env.state()), np.float32).reshape(-1)
+                if a.shape[0] != len(env.agents):
+                    raise ValueError(f"the expert gives {a.shape[0]} actions for "
+                                     f"{len(env.agents)} agents (one per region expected)")
+                for i, agent in enumerate(env.agents):
+                    obs_all.append(np.asarray(obs[agent], np.float32).copy())
+                    act_all.append(a[i:i + 1])
+                obs, _, _, _, _ = env.step({agent: a[i:i + 1]
+                                            for i, agent in enumerate(env.agents)})
+    finally:
+        env.close()
+        single.close()
+    return np.array(obs_all, np.float32), np.array(act_all, np.float32)
+
+
 def pretrain(model, obs, acts, epochs=20, batch_size=256, lr=1e-3, log_std=-1.5, seed=0):
     """Fit ``model.policy``'s mean action to ``acts`` on ``obs`` (normalised as the model's
     ``VecNormalize`` will, whose statistics are set from ``obs``); returns the final mean

@@ -23,3 +23,31 @@ def test_pretrain_fits_the_demonstrator():
     np.testing.assert_allclose(venv.obs_rms.mean, obs.mean(axis=0), rtol=1e-5)
     assert np.allclose(model.policy.log_std.detach().numpy(), -2.0)
     venv.close()
+
+
+def test_multi_agent_demonstration_gives_each_agent_its_regions_action():
+    """The expert acts on the whole tissue; agent k's target is its region's action, and the
+    multi-agent episode is the one the expert plays on the single-agent env (same zeta)."""
+    from agents.baselines import EnvSpec, Policy
+    from agents.evaluation import make_env
+    from agents.imitation import expert_data_marl
+
+    kw = dict(nx=8, ny=8, warmup=5.0, bank_size=2, control_interval=0.5)
+
+    class Stripes(Policy):  # a fixed pattern that tells the regions apart
+        def act(self, observation):
+            ry, rx = self.spec.action_shape
+            return (np.arange(ry * rx).reshape(ry, rx) % 3 - 1).astype(np.float32)
+
+    obs, acts = expert_data_marl("vertex_env/Disturbance-v1", kw, {}, lambda e: Stripes(
+        EnvSpec.of(e)), episodes=1, seed=5)
+    n = 16
+    assert acts.shape == (len(obs), 1) and len(obs) % n == 0
+    np.testing.assert_array_equal(acts[:n, 0], np.arange(n) % 3 - 1)
+    single = make_env("vertex_env/Disturbance-v1", {**kw, "flat": True})
+    single.reset(seed=5)
+    single.step((np.arange(n).reshape(4, 4) % 3 - 1).astype(np.float32))
+    multi = make_env("vertex_env/Disturbance-v1", kw, marl=True, marl_kwargs={"flat": True})
+    multi.reset(seed=5)
+    multi.step({a: np.array([float(k % 3 - 1)], np.float32) for k, a in enumerate(multi.agents)})
+    np.testing.assert_array_equal(single.unwrapped.sim.tissue.zeta, multi.task.sim.tissue.zeta)
