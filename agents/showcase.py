@@ -87,12 +87,14 @@ def _stack(frames, labels):
     return np.concatenate([pad[0], gap, pad[1]], axis=1)
 
 
-def patch_response(make_policy, env_kwargs, seeds, window=8):
+def patch_response(make_policy, env_kwargs, seeds, window=8, env_id="vertex_env/Disturbance-v1"):
     """Does a Disturbance-v1 controller use the state? For each seed, the same start state and
     draws with and without the patch: the mean action over the regions holding the patch's
     cells minus that over the other regions, in the ``window`` steps after the onset. A policy
-    that ignores the tissue gives the same number in both runs. Returns per-seed rows
-    ``(seed, with_patch, without_patch)``."""
+    that ignores the tissue gives the same number in both runs. With several patches
+    (TwoDisturbances-v1) it is the first to appear, and the window ends where the next one
+    appears. Returns per-seed rows ``(seed, with_patch, without_patch)`` (NaN where the window
+    is empty: the episode ended, or the next patch came on the same step)."""
     from vertex_env.envs.disturbance import patch_cells
 
     from .evaluation import make_env
@@ -101,15 +103,17 @@ def patch_response(make_policy, env_kwargs, seeds, window=8):
     for seed in seeds:
         out = []
         for disturbance in (True, False):
-            env = make_env("vertex_env/Disturbance-v1", {**env_kwargs, "disturbance": disturbance})
+            env = make_env(env_id, {**env_kwargs, "disturbance": disturbance})
             try:
                 pol = make_policy(env)
                 pol.reset(seed)
                 obs, _ = env.reset(seed=seed)
                 eng = env.unwrapped.engine
-                onset, centre = eng.params[0]["onset"], eng.params[0]["centre"]
+                patches = sorted(eng.params[0]["patches"], key=lambda q: q["onset"])
+                onset, centre = patches[0]["onset"], patches[0]["centre"]
+                stop = min([onset + window] + [q["onset"] for q in patches[1:]])
                 acts, n, done = [], 0, False
-                while not done and n < onset + window:
+                while not done and n < stop:
                     a = np.asarray(pol.act(obs), float).reshape(-1)
                     if n == onset:  # the patch: the cells near the centre at the onset
                         cells = patch_cells(env.unwrapped.sim, eng.geoms[0], centre,
@@ -177,6 +181,7 @@ def main(argv=None):
     r.add_argument("--seeds", default="3000-3029")
     r.add_argument("--bank-seed", type=int, default=2)
     r.add_argument("--out", default=None, help="CSV of the per-seed rows")
+    r.add_argument("--env", default=None, help="the task (default: the one it was trained on)")
     k = sub.add_parser("collect")
     k.add_argument("run")
     k.add_argument("dest")
@@ -194,11 +199,13 @@ def main(argv=None):
         model, norm, file = load_run(a.model)
         run = json.loads(file.with_name("run_config.json").read_text())
         kw = {**run["env_kwargs"], "bank_seed": a.bank_seed}
-        rows = patch_response(sb3_policy(model, "ppo", normalizer=norm), kw, parse_seeds(a.seeds))
-        iv = paired_difference_ci([r[1] for r in rows], [r[2] for r in rows])
+        rows = patch_response(sb3_policy(model, "ppo", normalizer=norm), kw, parse_seeds(a.seeds),
+                              env_id=a.env or run["env"])
+        full = [r for r in rows if np.isfinite(r[1]) and np.isfinite(r[2])]
+        iv = paired_difference_ci([r[1] for r in full], [r[2] for r in full])
         print(f"patch regions minus the others, mean action over the 8 steps after the onset: "
               f"with the patch minus without = {iv.estimate:.3f} [{iv.low:.3f}, {iv.high:.3f}] "
-              f"({iv.n} seeds)")
+              f"({iv.n} seeds; {len(rows) - len(full)} with an empty window)")
         if a.out:
             import csv
 

@@ -30,6 +30,7 @@ FEEDBACK_GRIDS = {
     "vertex_env/Disturbance-v1": ("DisturbanceFeedback",
                                   {"delta": (0.04, 0.05), "free": (1.0, 0.5), "reach": (1,)}),
 }
+FEEDBACK_GRIDS["vertex_env/TwoDisturbances-v1"] = FEEDBACK_GRIDS["vertex_env/Disturbance-v1"]
 # with a drifting patch (env option patch_speed > 0) the guard may also expire
 DRIFT_GRID = {"hold": (4, 8, None)}
 

@@ -43,7 +43,7 @@ def _patch_run(offset, compensate, seeds):
     for seed in seeds:
         env.reset(seed=seed)
         for k in range(40):
-            p, a = env.engine.params[0], np.zeros(16)
+            p, a = env.engine.params[0]["patches"][0], np.zeros(16)
             if compensate and p["cells"] is not None:
                 a[np.unique(env.region_of_cell[p["cells"]])] = 1.0
             _, _, term, _, info = env.step(a.reshape(4, 4).astype(np.float32))
@@ -79,7 +79,7 @@ def oracle(seeds=range(20), delays=(0, 3)):
 
         def act(self, observation):
             eng = env.unwrapped.engine
-            p, a = eng.params[0], np.ones(16)
+            p, a = eng.params[0]["patches"][0], np.ones(16)
             if p["cells"] is not None and self.n >= p["onset"] + self.delay:
                 a[np.unique(env.unwrapped.region_of_cell[p["cells"]])] = -1.0
             self.n += 1

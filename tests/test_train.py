@@ -72,6 +72,22 @@ def test_ppo_several_seeds_native_vec_env_then_evaluate_and_resume(tmp_path):
                         "--eval-freq", "0"])
     assert again["timesteps"] == 384
 
+    # a kept model continues with the statistics saved beside it; without them it refuses
+    start = model.num_timesteps
+    cont = train.main(["--env", "vertex_env/Nematic-v1", "--seed", "0", "--timesteps",
+                       str(start + 128), "--n-envs", "4", "--hyperparams", hyper,
+                       "--out", str(tmp_path / "c"), "--resume", str(path), *V1_TINY[:-8],
+                       "--eval-episodes", "0", "--eval-freq", "0"])
+    assert cont["timesteps"] == start + 128
+    lone = tmp_path / "lone" / "best_model.zip"
+    lone.parent.mkdir()
+    lone.write_bytes(path.read_bytes())
+    with pytest.raises(SystemExit, match="normalisation statistics"):
+        train.main(["--env", "vertex_env/Nematic-v1", "--seed", "0", "--timesteps",
+                    str(start + 128), "--n-envs", "4", "--hyperparams", hyper,
+                    "--out", str(tmp_path / "d"), "--resume", str(lone), *V1_TINY[:-8],
+                    "--eval-episodes", "0", "--eval-freq", "0"])
+
 
 def test_ppo_multi_agent_v1(tmp_path):
     out = tmp_path / "marl"

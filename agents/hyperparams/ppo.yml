@@ -69,7 +69,7 @@ vertex_env/DefectPlacement-v1:
 
 # Not tuned: the Nematic-v1 entry made lighter (the PPO update, not the env, was 75% of the
 # time at n_epochs 10 with gSDE: 92 against 355 env steps/s of the vector env alone).
-vertex_env/Disturbance-v1:
+vertex_env/Disturbance-v1: &disturbance
   n_envs: 16
   n_timesteps: !!float 5e5
   policy: 'MlpPolicy'
@@ -83,6 +83,8 @@ vertex_env/Disturbance-v1:
   policy_kwargs: "dict(log_std_init=-0.5, net_arch=[64, 64])"
   env_kwargs:
     flat: true
+
+vertex_env/TwoDisturbances-v1: *disturbance  # the two-patch task: the same entry
 
 # The same task with a policy that has the tissue's symmetry (agents/policies.py): periodic
 # convolutions over the grids, one shared rule per region for the actor. Use with

@@ -1,6 +1,6 @@
 # PPO with agents.policies.RegionConvPolicy on Disturbance-v1 (not tuned: the ppo.yml entry of
 # the task with the convolutional policy; see docs/control.md for why).
-vertex_env/Disturbance-v1:
+vertex_env/Disturbance-v1: &disturbance
   n_envs: 16
   n_timesteps: !!float 3e5
   policy: 'agents.policies.RegionConvPolicy'
@@ -14,3 +14,6 @@ vertex_env/Disturbance-v1:
   policy_kwargs: "dict(log_std_init=-0.5)"
   env_kwargs:
     flat: true
+
+# The two-patch task: the same entry.
+vertex_env/TwoDisturbances-v1: *disturbance

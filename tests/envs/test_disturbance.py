@@ -59,7 +59,7 @@ def test_patch_zeta_during_the_step():
         env.step(np.zeros(env.action_space.shape, np.float32))
     z0 = seen[0][0]
     np.testing.assert_allclose(z0, ZetaMap(env.config["zeta_range"]).zeta(0.0), rtol=1e-14)
-    cells = env.engine.params[0]["cells"]
+    cells = env.engine.params[0]["patches"][0]["cells"]
     assert np.all(seen[1] == z0)                        # before the onset step
     np.testing.assert_allclose(seen[2][cells], z0 + 0.3, rtol=1e-14)
     rest = np.setdiff1d(np.arange(len(seen[2])), cells)
@@ -120,3 +120,46 @@ def test_a_drifting_patch_moves_and_the_material_task_is_unchanged():
 def test_bad_patch_speed_raises():
     with pytest.raises(ConfigError):
         make(patch_speed=-1.0)
+
+
+def test_two_patches_each_at_its_own_onset_and_overlaps_add_up():
+    """TwoDisturbances-v1: each patch takes +offset on its own cells from its own onset; where
+    the two overlap the offsets add; the first patch's draws are those of the one-patch task."""
+    env = gym.make("vertex_env/TwoDisturbances-v1", **{**KW, "onset": (1, 4),
+                                                        "patch_radius": 3.0}).unwrapped
+    one = make(onset=(1, 4), patch_radius=3.0).unwrapped
+    for seed in range(40):  # a seed whose two onsets differ
+        env.reset(seed=seed)
+        first, second = sorted(env.engine.params[0]["patches"], key=lambda q: q["onset"])
+        if first["onset"] < second["onset"]:
+            break
+    one.reset(seed=seed)
+    p1 = one.engine.params[0]["patches"][0]
+    p2 = env.engine.params[0]["patches"][0]
+    assert p1["onset"] == p2["onset"] and np.array_equal(p1["centre"], p2["centre"])
+    seen, orig = [], env.engine.sims[0].step
+
+    def spy(n):
+        seen.append(env.engine.sims[0].tissue.zeta.copy())
+        return orig(n)
+
+    env.engine.sims[0].step = spy
+    infos = []
+    for _ in range(4):
+        infos.append(env.step(np.zeros(env.action_space.shape, np.float32))[-1])
+    z0 = seen[0]  # step 0: before either onset
+    expect = np.zeros(len(z0))
+    for k in range(4):
+        for q in (first, second):
+            if k == q["onset"]:
+                expect[q["cells"]] += 0.3
+        np.testing.assert_allclose(seen[k] - z0, expect, atol=1e-14)
+    assert [i["patches_on"] for i in infos] == [int(k >= first["onset"]) + int(k >= second["onset"])
+                                                 for k in range(4)]
+    assert infos[-1]["onset_step"] == first["onset"]
+    np.testing.assert_array_equal(env.sim.tissue.zeta, z0)  # the commanded zeta after the step
+
+
+def test_two_disturbances_bad_patch_count():
+    with pytest.raises(ConfigError, match="patches"):
+        gym.make("vertex_env/TwoDisturbances-v1", **{**KW, "patches": 0})

@@ -15,6 +15,7 @@ id                              task
                                 vectorization_mode="vector_entry_point")``)
 ``vertex_env/Disturbance-v1``   keep the tissue intact at least activity when a hidden patch of
                                 its cells turns extensile (``disturbance``; needs feedback)
+``vertex_env/TwoDisturbances-v1``  the same with two patches at independent times and places
 ==============================  ==================================================================
 
 Without importing the package first: ``gymnasium.make("vertex_env:vertex_env/Nematic-v0")``.
@@ -30,7 +31,7 @@ env), ``sb3`` (an SB3 ``VecEnv`` over it), ``factory`` (the one way to build any
 from .config import ConfigError
 from .base import VertexEnv
 from .defect_placement import DefectPlacementEnv
-from .disturbance import DisturbanceEnvV1
+from .disturbance import DisturbanceEnvV1, TwoDisturbancesEnvV1
 from .nematic import NematicEnv
 from .v1 import DefectPlacementEnvV1, NematicEnvV1, VertexEnvV1
 from .vector import BatchedVectorEnv, batched_vector_env
@@ -51,6 +52,8 @@ ENV_IDS = {
                                       "vertex_env.envs.native_vector:DefectPlacementVectorEnv"),
     "vertex_env/Disturbance-v1": ("vertex_env.envs.disturbance:DisturbanceEnvV1", {}, 50,
                                   "vertex_env.envs.native_vector:DisturbanceVectorEnv"),
+    "vertex_env/TwoDisturbances-v1": ("vertex_env.envs.disturbance:TwoDisturbancesEnvV1", {}, 50,
+                                      "vertex_env.envs.native_vector:TwoDisturbancesVectorEnv"),
 }
 V1_IDS = tuple(k for k in ENV_IDS if k.endswith("-v1"))
 
@@ -69,5 +72,5 @@ def register_envs() -> list:
 register_envs()  # importing the envs registers them, whoever imported gymnasium first
 
 __all__ = ["NematicEnv", "DefectPlacementEnv", "VertexEnv", "NematicEnvV1",
-           "DefectPlacementEnvV1", "DisturbanceEnvV1", "VertexEnvV1", "ConfigError", "register_envs", "ENV_IDS",
+           "DefectPlacementEnvV1", "DisturbanceEnvV1", "TwoDisturbancesEnvV1", "VertexEnvV1", "ConfigError", "register_envs", "ENV_IDS",
            "V1_IDS", "BatchedVectorEnv", "batched_vector_env", "ZetaMap"]

@@ -64,11 +64,13 @@ class DisturbanceEnvV1(NematicEnvV1):
     patch is material; v > 0: its centre drifts at v length units per control step in a
     direction drawn at reset, wrapping around the box, and the patch is whichever cells lie
     within ``patch_radius`` of it at each step; with v = 0.5 the task fails the test of a task,
-    docs/control.md, so no id is registered for it), ``observe_rate`` (True: the
+    docs/control.md, so no id is registered for it), ``patches`` (1: how many patches, each with
+    its own onset and centre drawn independently; ``TwoDisturbancesEnvV1``), ``observe_rate`` (True: the
     observation has ``elongation_rate`` (gy, gx), the change of the ``elongation`` grid over the
     last control step, 0 at reset: the patch shows as a local rise). The scene uses
     ``crossings="collapse"`` (every -v1 scene may; without the patch the folds it collapses
-    are rare). ``info``: ``disturbance_on``, ``onset_step``, ``patch_centre``, ``patch_cells``.
+    are rare). ``info`` (of the first patch to appear): ``disturbance_on``, ``onset_step``,
+    ``patch_centre``, ``patch_cells``; ``patches_on`` (how many are on).
     """
 
     env_name = "vertex_env/Disturbance-v1"
@@ -80,6 +82,7 @@ class DisturbanceEnvV1(NematicEnvV1):
         "disturbance": check_bool,
         "patch_speed": lambda n, v: check_float(n, v, 0.0, 10.0),
         "observe_rate": check_bool,
+        "patches": lambda n, v: check_int(n, v, 1, 16),
     }
     task_reset_keys = ()
 
@@ -89,7 +92,7 @@ class DisturbanceEnvV1(NematicEnvV1):
         cfg["scene"] = {**cfg["scene"], "crossings": "collapse"}
         cfg["reward_weights"] = {"order": 1.0, "gain": 0.0, "activity": 0.5}
         cfg.update(patch_offset=0.3, patch_radius=3.0, onset=(5, 25), disturbance=True,
-                   patch_speed=0.0, observe_rate=True)
+                   patch_speed=0.0, observe_rate=True, patches=1)
         return cfg
 
     @classmethod
@@ -119,12 +122,16 @@ class DisturbanceEnvV1(NematicEnvV1):
     def task_draw(cls, rng, cfg, scene, options) -> dict:
         params = super().task_draw(rng, cfg, scene, options)
         lo, hi = cfg["onset"]
-        params.update(onset=int(rng.integers(lo, hi)),
-                      centre=rng.uniform(0.0, 1.0, 2) * np.asarray(scene.box, float),
-                      cells=None, saved=None, now=None)
-        if cfg["patch_speed"] > 0:  # drawn only then: the material task's draws stay as they were
-            angle = rng.uniform(0.0, 2.0 * np.pi)
-            params["heading"] = np.array([np.cos(angle), np.sin(angle)])
+        box = np.asarray(scene.box, float)
+        patches = []
+        for _ in range(cfg["patches"]):  # the first patch's draws come first, as with one patch
+            patch = dict(onset=int(rng.integers(lo, hi)), centre=rng.uniform(0.0, 1.0, 2) * box,
+                         cells=None, now=None)
+            if cfg["patch_speed"] > 0:  # drawn only then: the material task's draws stay
+                angle = rng.uniform(0.0, 2.0 * np.pi)
+                patch["heading"] = np.array([np.cos(angle), np.sin(angle)])
+            patches.append(patch)
+        params.update(patches=patches, saved=None)
         return params
 
     @classmethod
@@ -132,46 +139,76 @@ class DisturbanceEnvV1(NematicEnvV1):
         cfg = engine.cfg
         if not cfg["disturbance"]:
             return
+        speed = cfg["patch_speed"]
         for i, p in enumerate(engine.params):
-            if p is None or engine.step_count[i] < p["onset"]:
+            if p is None:
                 continue
-            sim = engine.sims[i]
-            zeta = sim.tissue.zeta
-            speed = cfg["patch_speed"]
-            if p["cells"] is None or speed > 0:  # the cells near the patch's centre now
-                box = np.asarray(sim.tissue.box, float)
-                travelled = speed * (engine.step_count[i] - p["onset"])
-                p["now"] = (p["centre"] + travelled * p["heading"]) % box if speed > 0 \
-                    else p["centre"]
-                p["cells"] = patch_cells(sim, engine.geoms[i], p["now"], cfg["patch_radius"])
-            p["saved"] = zeta[p["cells"]].copy()
-            zeta[p["cells"]] += cfg["patch_offset"]
+            zeta = engine.sims[i].tissue.zeta
+            for patch in p["patches"]:
+                if engine.step_count[i] < patch["onset"]:
+                    continue
+                sim = engine.sims[i]
+                if patch["cells"] is None or speed > 0:  # the cells near its centre now
+                    box = np.asarray(sim.tissue.box, float)
+                    travelled = speed * (engine.step_count[i] - patch["onset"])
+                    patch["now"] = (patch["centre"] + travelled * patch["heading"]) % box \
+                        if speed > 0 else patch["centre"]
+                    patch["cells"] = patch_cells(sim, engine.geoms[i], patch["now"],
+                                                 cfg["patch_radius"])
+                if p["saved"] is None:
+                    p["saved"] = zeta.copy()
+                zeta[patch["cells"]] += cfg["patch_offset"]  # overlapping patches add up
 
     @classmethod
     def task_after_advance(cls, engine):
         for i, p in enumerate(engine.params):
             if p is not None and p.get("saved") is not None:
-                engine.sims[i].tissue.zeta[p["cells"]] = p["saved"]  # the commanded zeta
+                engine.sims[i].tissue.zeta[:] = p["saved"]  # the commanded zeta
                 p["saved"] = None
+
+    @staticmethod
+    def _patch_info(p) -> dict:
+        """The info of one episode: the first patch to appear (with several, ``patches_on``
+        counts those on)."""
+        first = min(p["patches"], key=lambda q: q["onset"])
+        return {"disturbance_on": first["cells"] is not None, "onset_step": first["onset"],
+                "patch_centre": (first["centre"] if first["now"] is None else first["now"]).copy(),
+                "patch_cells": 0 if first["cells"] is None else len(first["cells"]),
+                "patches_on": sum(q["cells"] is not None for q in p["patches"])}
 
     @classmethod
     def task_info_columns(cls, engine) -> dict:
-        ps = engine.params
-        return {"disturbance_on": np.array([p["cells"] is not None for p in ps]),
-                "onset_step": np.array([p["onset"] for p in ps], np.int64),
-                "patch_centre": np.array([p["centre"] if p["now"] is None else p["now"]
-                                          for p in ps], float),
-                "patch_cells": np.array([0 if p["cells"] is None else len(p["cells"])
-                                         for p in ps], np.int64)}
+        rows = [cls._patch_info(p) for p in engine.params]
+        return {"disturbance_on": np.array([r["disturbance_on"] for r in rows]),
+                "onset_step": np.array([r["onset_step"] for r in rows], np.int64),
+                "patch_centre": np.array([r["patch_centre"] for r in rows], float),
+                "patch_cells": np.array([r["patch_cells"] for r in rows], np.int64),
+                "patches_on": np.array([r["patches_on"] for r in rows], np.int64)}
 
     @classmethod
     def task_info(cls, engine, i, out) -> dict:
-        p = engine.params[i]
-        return {"disturbance_on": p["cells"] is not None, "onset_step": p["onset"],
-                "patch_centre": (p["centre"] if p["now"] is None else p["now"]).copy(),
-                "patch_cells": 0 if p["cells"] is None else len(p["cells"])}
+        return cls._patch_info(engine.params[i])
 
     def render_target(self):
-        """The patch's centre (where it is now) once it is on (the frames show it; the observation does not)."""
+        """The centre (where it is now) of the first patch on, once one is on (the frames show
+        it; the observation does not)."""
         p = self.engine.params[0]
-        return None if p is None or p["cells"] is None else p["now"]
+        on = [] if p is None else [q for q in p["patches"] if q["cells"] is not None]
+        return None if not on else min(on, key=lambda q: q["onset"])["now"]
+
+
+class TwoDisturbancesEnvV1(DisturbanceEnvV1):
+    """Reject two hidden disturbances (``vertex_env/TwoDisturbances-v1``).
+
+    ``DisturbanceEnvV1`` with ``patches`` = 2: two patches, each appearing at its own step drawn
+    uniformly in ``onset`` = [5, 35) and around its own point drawn in the box (they may overlap,
+    and then add up). A schedule fixed at reset can bet on neither when nor where; a controller
+    that guards where the tissue stretches has to find each patch in turn while the first one is
+    already guarded.
+    """
+
+    env_name = "vertex_env/TwoDisturbances-v1"
+
+    @classmethod
+    def default_config(cls) -> dict:
+        return {**DisturbanceEnvV1.default_config(), "patches": 2, "onset": (5, 35)}

@@ -34,7 +34,7 @@ from gymnasium.vector.utils import batch_space
 
 from .config import ConfigError
 from .engine import StepEngine
-from .disturbance import DisturbanceEnvV1
+from .disturbance import DisturbanceEnvV1, TwoDisturbancesEnvV1
 from .v1 import DefectPlacementEnvV1, NematicEnvV1, VertexEnvV1, info_row
 
 
@@ -277,3 +277,9 @@ class DisturbanceVectorEnv(VertexVectorEnv):
     """``vertex_env/Disturbance-v1`` as a native vector env."""
 
     env_cls = DisturbanceEnvV1
+
+
+class TwoDisturbancesVectorEnv(VertexVectorEnv):
+    """``vertex_env/TwoDisturbances-v1`` as a native vector env."""
+
+    env_cls = TwoDisturbancesEnvV1
