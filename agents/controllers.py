@@ -98,17 +98,19 @@ class DisturbanceFeedback(Policy):
     Every step: ``r`` = the elongation grid now minus ``lag`` steps ago, averaged over 3 x 3
     bins, minus its mean over the grid; where ``r`` exceeds ``delta`` the regions holding the
     bins within ``reach`` bins of its maximum are guarded (action ``guard``) for the rest of the
-    episode, or for ``hold`` steps after their last trigger (a patch that moves,
-    DriftingDisturbance-v1); every other region gets ``free``. Its parameters are chosen on
+    episode, or for ``hold`` steps after their last trigger (a patch that moves); every other
+    region gets ``free``. With ``unguarded_only`` the rise is looked for among the unguarded
+    bins only, relative to their mean (a guarded region relaxes, and against the whole grid's
+    mean the others would seem to rise: more than one patch, TwoDisturbances-v1). Its parameters are chosen on
     validation seeds (``docs/control.md``)."""
 
     name = "feedback"
 
     def __init__(self, spec: EnvSpec, delta=0.05, lag=2, free=1.0, guard=-1.0, reach=1,
-                 hold=None):
+                 hold=None, unguarded_only=False):
         super().__init__(spec)
         self.delta, self.lag, self.free, self.guard, self.reach = delta, lag, free, guard, reach
-        self.hold = hold
+        self.hold, self.unguarded_only = hold, unguarded_only
         gy, gx = spec.grid
         ry, rx = spec.regions
         if gy % ry or gx % rx:
@@ -129,7 +131,13 @@ class DisturbanceFeedback(Policy):
         self.history.append(e)
         if len(self.history) > self.lag:
             r = _box3(e - self.history[-1 - self.lag])
-            r -= r.mean()
+            if self.unguarded_only and self.guarded.any():
+                # guarded regions relax, which would make the rest look as if it rose: look for
+                # a rise among the unguarded bins only, relative to their own mean
+                free = ~np.kron(self.guarded, np.ones((self.by, self.bx), bool))
+                r = np.where(free, r - r[free].mean(), -np.inf) if free.any() else r * 0 - np.inf
+            else:
+                r -= r.mean()
             if r.max() > self.delta:
                 gy, gx = r.shape
                 y, x = np.unravel_index(int(np.argmax(r)), r.shape)

@@ -30,7 +30,11 @@ FEEDBACK_GRIDS = {
     "vertex_env/Disturbance-v1": ("DisturbanceFeedback",
                                   {"delta": (0.04, 0.05), "free": (1.0, 0.5), "reach": (1,)}),
 }
-FEEDBACK_GRIDS["vertex_env/TwoDisturbances-v1"] = FEEDBACK_GRIDS["vertex_env/Disturbance-v1"]
+# two patches: the same grid, and whether the rise is looked for in unguarded bins only (added
+# after the first test of the task failed with the grid above: docs/control.md)
+FEEDBACK_GRIDS["vertex_env/TwoDisturbances-v1"] = (
+    "DisturbanceFeedback", {**FEEDBACK_GRIDS["vertex_env/Disturbance-v1"][1],
+                            "unguarded_only": (False, True)})
 # with a drifting patch (env option patch_speed > 0) the guard may also expire
 DRIFT_GRID = {"hold": (4, 8, None)}
 

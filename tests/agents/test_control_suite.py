@@ -71,6 +71,33 @@ def test_feedback_guard_expires_after_hold_steps():
     assert pol.triggers and pol.triggers[0] == 3  # steps counted since reset
 
 
+@pytest.mark.parametrize("unguarded_only", [False, True])
+def test_relaxing_guard_is_not_a_second_patch_only_with_unguarded_only(unguarded_only):
+    """A guarded patch relaxes: against the whole grid's mean the rest seems to rise and the
+    plain controller guards more regions; looking at unguarded bins only it does not, and
+    it still finds a second patch."""
+    pol = DisturbanceFeedback(spec(), delta=0.05, lag=2, unguarded_only=unguarded_only)
+    e = np.full((8, 8), 0.4)
+    for _ in range(3):
+        pol.act(_obs(e))
+    e = e.copy()
+    e[4:7, 1:4] += 0.08  # a first patch stretching around bin (5, 2), once
+    pol.act(_obs(e))
+    pol.act(_obs(e))
+    first = pol.guarded.copy()
+    assert first.sum() == 4
+    for _ in range(3):
+        e = e.copy()
+        e[4:8, 0:4] -= 0.15  # its guarded regions relax; nothing else changes
+        pol.act(_obs(e))
+    assert (pol.guarded.sum() > 4) != unguarded_only
+    for _ in range(3):
+        e = e.copy()
+        e[0:3, 5:8] += 0.08  # a second patch, away from the first
+        a = pol.act(_obs(e))
+    assert a[0, 3] == -1.0 and np.all(a[first] == -1.0)
+
+
 def _result(name, values, seeds):
     return Result(name, [{"seed": s, "return": v, "final_S": 0.0, "final_S_direction": math.nan,
                           "final_distance": math.nan, "failed": 0.0, "success": 1.0}
