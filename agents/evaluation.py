@@ -372,7 +372,10 @@ def write_report(results, out_dir, title=None, meta=None) -> dict:
 # ---------------------------------------------------------------------------- command line
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m agents.evaluation", description=__doc__.split("\n")[0])
-    p.add_argument("--env", default="vertex_env/Nematic-v0")
+    p.add_argument("--env", default=None,
+                   help="the task (default: the one the --model was trained on, else "
+                        "vertex_env/Nematic-v0); given, it runs a model on another task with "
+                        "the same spaces")
     p.add_argument("--nx", type=int)
     p.add_argument("--ny", type=int)
     p.add_argument("--episode-steps", type=int)
@@ -402,20 +405,23 @@ def main(argv=None):
             env_kwargs[key] = v
     from .controllers import reference_policies
 
-    refs = {}
+    refs, refs_path = {}, None
     if a.references is not None:
-        refs = reference_policies(a.references)
+        refs_path = Path(a.references)
     elif a.model:
         run_dir = Path(a.model[0]).resolve()
         for folder in list((run_dir if run_dir.is_dir() else run_dir.parent).parents)[:3]:
             if (folder / "references.json").exists():  # the task folder, models/<task>/
-                refs = reference_policies(folder / "references.json")
+                refs_path = folder / "references.json"
                 break
+    if refs_path is not None:
+        refs = reference_policies(refs_path)
     baselines = a.baselines if a.baselines is not None else ([] if refs else list(BASELINES))
     policies = {name: name for name in baselines}
     policies.update(refs)
     marl_kwargs = {}
     model_names = []
+    asked_env = a.env
     for path in a.model:
         model, norm, file = load_run(path)
         cfg = run_config_of(file)
@@ -427,13 +433,24 @@ def main(argv=None):
             env_kwargs = {**run["env_kwargs"], **env_kwargs}
             a.marl = a.marl or run.get("marl", False)
             marl_kwargs = run.get("marl_kwargs", {})
-            a.env = run.get("env", a.env)
+            trained_on = run.get("env")
+            if asked_env is None and trained_on is not None:
+                if a.env is not None and a.env != trained_on:
+                    raise SystemExit(f"the models were trained on {a.env} and {trained_on}: "
+                                     "give --env to run them on one task")
+                a.env = trained_on
         name = f"{file.parent.parent.name}/{file.parent.name}" if file.stem == "best_model" \
             else f"{file.parents[2].name}/{file.parents[1].name}/{file.stem}" \
             if file.parent.name == "checkpoints" \
             else f"{file.parent.name}/{file.stem}"
         policies[name] = sb3_policy(model, name, normalizer=norm)
         model_names.append(name)
+    a.env = a.env or "vertex_env/Nematic-v0"
+    ref_task = json.loads(refs_path.read_text()).get("task") if refs_path and refs_path.exists() \
+        else None
+    if ref_task is not None and ref_task != a.env:
+        raise SystemExit(f"{refs_path} holds the references of {ref_task}, not of {a.env}: "
+                         "give --references of the task")
     if a.bank_seed is not None:
         env_kwargs["bank_seed"] = a.bank_seed
     if a.marl:

@@ -64,6 +64,10 @@ def test_ppo_several_seeds_native_vec_env_then_evaluate_and_resume(tmp_path):
     results = ev.main(["--model", str(out / "seed0"), "--episodes", "2", "--bank-seed", "2",
                        "--baselines", "constant"])
     assert [r.policy for r in results] == ["constant", "ppo/seed0"]  # run folder / seed
+    other = tmp_path / "refs.json"  # references of another task are refused, not mixed in
+    other.write_text(json.dumps({"task": "vertex_env/Disturbance-v1", "open_loop": "uniform(+0.00)"}))
+    with pytest.raises(SystemExit, match="references of vertex_env/Disturbance-v1"):
+        ev.main(["--model", str(out / "seed0"), "--episodes", "1", "--references", str(other)])
 
     ckpt = out / "seed0" / "checkpoints" / "ppo_128_steps.zip"
     again = train.main(["--env", "vertex_env/Nematic-v1", "--seed", "0", "--timesteps", "384",
