@@ -456,7 +456,16 @@ def main(argv=None):
     if a.marl:
         marl_kwargs = {"flat": True, **marl_kwargs}
     seeds = parse_seeds(a.seeds) if a.seeds else range(a.first_seed, a.first_seed + a.episodes)
-    results = compare(policies, a.env, env_kwargs, seeds, a.marl, marl_kwargs, progress=print)
+    if a.marl and refs:
+        # the references command the whole tissue: they run on the single-agent env, which
+        # starts each seed from the same state with the same draws as the multi-agent one
+        horizon = {k: marl_kwargs[k] for k in ("max_episode_steps",) if k in marl_kwargs}
+        results = compare(refs, a.env, {**env_kwargs, **horizon}, seeds, progress=print) + compare(
+            {k: v for k, v in policies.items() if k not in refs}, a.env, env_kwargs, seeds,
+            True, marl_kwargs, progress=print)
+    else:
+        results = compare(policies, a.env, env_kwargs, seeds, a.marl, marl_kwargs,
+                          progress=print)
     print(markdown_table(results))
     others = [name for name in policies if name not in model_names] if model_names else []
     if others and len(results) > 1:

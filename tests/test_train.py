@@ -101,6 +101,22 @@ def test_ppo_multi_agent_v1(tmp_path):
     assert "ppo (marl)" in {r.policy for r in result["results"]}
     assert (out / "seed0" / "vecnormalize.pkl").exists()
 
+    # the task's references (whole-tissue policies) run beside it on the single-agent env
+    from agents import evaluation as ev
+    from agents.baselines import EnvSpec
+    from agents.controllers import OpenLoop, uniform
+
+    refs = tmp_path / "references.json"
+    refs.write_text(json.dumps({"task": "vertex_env/Nematic-v1", "open_loop": "uniform(+0.50)"}))
+    results = ev.main(["--model", str(out / "seed0"), "--seeds", "5-6", "--references",
+                       str(refs)])
+    kw = {"warmup": 5.0, "bank_size": 4, "control_interval": 0.5, "nx": 8, "ny": 8,
+          "max_episode_steps": 4}
+    assert [r.policy for r in results] == ["best open-loop uniform(+0.50)", "marl/seed0"]
+    alone = ev.evaluate(lambda env: OpenLoop(EnvSpec.of(env), uniform(0.5)), "vertex_env/Nematic-v1",
+                        {**kw, "flat": True}, range(5, 7))
+    assert [e["return"] for e in results[0].episodes] == [e["return"] for e in alone.episodes]
+
 
 def test_sac_defect_placement_v1(tmp_path):
     hyper = json.dumps({"learning_starts": 16, "batch_size": 16, "gradient_steps": 1,
