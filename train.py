@@ -41,7 +41,8 @@ def parse_args(argv=None):
     p.add_argument("--hyperparams-file", default=None,
                    help="YAML of hyperparameters per task (default agents/hyperparams/<algo>.yml)")
     p.add_argument("--hyperparams", default="{}", help="JSON overrides of the YAML entry")
-    p.add_argument("--timesteps", type=int, help="total SB3 timesteps (YAML: n_timesteps)")
+    p.add_argument("--timesteps", type=int, help="total SB3 timesteps (YAML: n_timesteps; 0: "
+                   "no RL, e.g. the cloned policy of --imitate alone)")
     p.add_argument("--learning-rate", type=float, help="override of the YAML's learning_rate")
     p.add_argument("--n-steps", type=int, help="PPO: override of n_steps")
     p.add_argument("--batch-size", type=int, help="override of batch_size")
@@ -179,7 +180,8 @@ def train_one(a, seed, hyper, kw, out) -> dict:
     if a.marl and "max_episode_steps" in kw and training.is_v1(a.env):
         marl_kwargs["max_episode_steps"] = kw.pop("max_episode_steps")
     n_envs = a.n_envs or hyper["n_envs"]
-    timesteps = a.timesteps or hyper["n_timesteps"]
+    # 0 is a run of its own: with --imitate, the behaviour-cloned policy before any RL
+    timesteps = hyper["n_timesteps"] if a.timesteps is None else a.timesteps
     record = {"argv": list(sys.argv[1:]), "env": a.env, "algo": a.algo, "seed": seed,
               "env_kwargs": kw, "marl": a.marl,
               "marl_kwargs": {**marl_kwargs, "flat": True} if a.marl else {},
