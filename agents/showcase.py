@@ -34,9 +34,11 @@ def learning_curves(run_dirs, path, title=None):
         curves.append((t, r))
         ax.plot(t, r, "-o", ms=3, lw=1, alpha=0.7, label=Path(d).name)
     n = min(len(t) for t, _ in curves)
-    if len(curves) > 1 and n:
+    same_steps = all(np.array_equal(t[:n], curves[0][0][:n]) for t, _ in curves)
+    if len(curves) > 1 and n and same_steps:  # (runs resumed from different steps: no mean)
         ax.plot(curves[0][0][:n], np.mean([r[:n] for _, r in curves], axis=0), "k-", lw=2,
                 label="mean over seeds")
+    ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
     ax.set_xlabel("environment steps (SB3 timesteps)")
     ax.set_ylabel("mean validation return")
     if title:
