@@ -9,7 +9,7 @@ eigenvector, or ``(0, 0)`` for a cell whose two eigenvalues are equal
 from collections import namedtuple
 
 import numpy as np
-from vertex_env._jit import inline_kernel, kernel
+from vertex_env._jit import inline_kernel, kernel, out_of_line
 
 from .mesh.halfedge import COUNTER_EVENTS, EVENT_RESOLVE
 from .parameters import BAD_CELL, BAD_EDGE, OK, TOO_MANY_SIDES
@@ -123,6 +123,7 @@ def junction_block(alive, he_origin, he_shift, box, pos, edge, length, max_edge)
     ``[lo:hi]`` (``[2 lo:2 hi]`` per half-edge) the threaded pass gives each thread. A loop
     from 0 lets the compiler drop numba's negative-index checks (a loop from ``lo`` is a third
     slower). Returns the first broken junction of the block (non-finite or over-long), or -1."""
+    out_of_line()
     first = -1
     for j in range(alive.shape[0]):
         if alive[j] == 0:
