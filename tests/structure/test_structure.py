@@ -78,3 +78,32 @@ def test_the_checker_catches_what_it_should(tmp_path, monkeypatch):
                                                                   "vertex_env.b"]]
     assert {t for _, _, t in package_graph.private_uses()} == {
         "o._secret", "from vertex_env.a import _hidden"}
+
+
+def test_out_of_line_marks_only_its_caller_noinline():
+    """``_jit.out_of_line()`` keeps the junction loop a function of its own (LLVM ``noinline``)
+    and leaves the kernels that do not call it inlinable; the results are those of the plain
+    loop."""
+    import re
+
+    from vertex_env._jit import kernel, out_of_line
+
+    @kernel
+    def marked(x):
+        out_of_line()
+        return x + 1.0
+
+    @kernel
+    def plain(x):
+        return x + 1.0
+
+    assert marked(1.5) == plain(1.5) == 2.5
+    ir_marked = next(iter(marked.inspect_llvm().values()))
+    ir_plain = next(iter(plain.inspect_llvm().values()))
+    def kernel_is_noinline(ir, name):
+        """The attributes of the kernel's own function (not its Python or C wrappers)."""
+        group = re.search(r"^define [^\n]*@_ZN[^\n(]*" + name + r"[^\n]*#(\d+) \{", ir, re.M)
+        attrs = re.search(r"^attributes #" + group.group(1) + r" = \{([^}]*)\}", ir, re.M)
+        return "noinline" in attrs.group(1).split()
+
+    assert kernel_is_noinline(ir_marked, "marked") and not kernel_is_noinline(ir_plain, "plain")
