@@ -86,7 +86,11 @@ def test_out_of_line_marks_only_its_caller_noinline():
     loop."""
     import re
 
-    from vertex_env._jit import kernel, out_of_line
+    from numba import njit
+
+    from vertex_env._jit import out_of_line
+
+    kernel = njit(error_model="numpy")  # uncached: a kernel loaded from the cache has no IR to show
 
     @kernel
     def marked(x):
