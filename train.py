@@ -147,16 +147,6 @@ def resolve_policy(name):
     return getattr(importlib.import_module(module), attr)
 
 
-def resume_stats(path: Path, algo: str) -> Path:
-    """The VecNormalize statistics saved beside a model: ``<algo>_vecnormalize_<n>_steps.pkl``
-    beside a checkpoint, ``best_vecnormalize.pkl`` beside a kept ``best_model.zip`` (resuming a
-    kept model, e.g. to continue it on another task)."""
-    if path.name == "best_model.zip":
-        return path.with_name("best_vecnormalize.pkl")
-    return path.with_name(path.name.replace(f"{algo}_", f"{algo}_vecnormalize_")
-                          .replace(".zip", ".pkl"))
-
-
 def train_one(a, seed, hyper, kw, out) -> dict:
     """One training seed into ``out``; returns its record (paths, timesteps, test results)."""
     import torch
@@ -200,7 +190,7 @@ def train_one(a, seed, hyper, kw, out) -> dict:
     if a.resume and normalize is not None:
         from stable_baselines3.common.vec_env import VecNormalize
 
-        stats = resume_stats(Path(a.resume), a.algo)
+        stats = ev.stats_beside(Path(a.resume))
         if not stats.exists():  # fresh statistics would feed the policy inputs it never saw
             raise SystemExit(f"--resume {a.resume}: its normalisation statistics {stats} are "
                              f"missing")

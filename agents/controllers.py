@@ -135,7 +135,8 @@ class DisturbanceFeedback(Policy):
                 # guarded regions relax, which would make the rest look as if it rose: look for
                 # a rise among the unguarded bins only, relative to their own mean
                 free = ~np.kron(self.guarded, np.ones((self.by, self.bx), bool))
-                r = np.where(free, r - r[free].mean(), -np.inf) if free.any() else r * 0 - np.inf
+                r = np.where(free, r - r[free].mean(), -np.inf) if free.any() else \
+                    np.full_like(r, -np.inf)  # everything guarded: nothing left to find
             else:
                 r -= r.mean()
             if r.max() > self.delta:

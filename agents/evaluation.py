@@ -198,13 +198,18 @@ def load_run(path, algo=None):
     if path.is_dir():
         path = path / "best_model.zip" if (path / "best_model.zip").exists() else \
             path / "model.zip"
+    return load_sb3(path, algo), load_normalizer(stats_beside(path)), path
+
+
+def stats_beside(path: Path) -> Path:
+    """Where the ``VecNormalize`` statistics of the model file ``path`` are saved (see
+    ``load_run``; ``train.py --resume`` continues with them)."""
     stem = path.stem
     checkpoint = re.fullmatch(r"(\w+?)_(\d+)_steps", stem)
-    stats = path.with_name("best_vecnormalize.pkl" if stem == "best_model" else
-                           "vecnormalize.pkl" if stem == "model" else
-                           f"{checkpoint[1]}_vecnormalize_{checkpoint[2]}_steps.pkl" if checkpoint
-                           else f"{stem}_vecnormalize.pkl")
-    return load_sb3(path, algo), load_normalizer(stats), path
+    return path.with_name("best_vecnormalize.pkl" if stem == "best_model" else
+                          "vecnormalize.pkl" if stem == "model" else
+                          f"{checkpoint[1]}_vecnormalize_{checkpoint[2]}_steps.pkl" if checkpoint
+                          else f"{stem}_vecnormalize.pkl")
 
 
 def run_config_of(file: Path):

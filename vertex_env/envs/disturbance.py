@@ -143,11 +143,11 @@ class DisturbanceEnvV1(NematicEnvV1):
         for i, p in enumerate(engine.params):
             if p is None:
                 continue
-            zeta = engine.sims[i].tissue.zeta
+            sim = engine.sims[i]
+            zeta = sim.tissue.zeta
             for patch in p["patches"]:
                 if engine.step_count[i] < patch["onset"]:
                     continue
-                sim = engine.sims[i]
                 if patch["cells"] is None or speed > 0:  # the cells near its centre now
                     box = np.asarray(sim.tissue.box, float)
                     travelled = speed * (engine.step_count[i] - patch["onset"])
