@@ -76,6 +76,9 @@ def parse_args(argv=None):
                    help="a task's references.json: clone its feedback controller before RL "
                         "(agents.imitation)")
     p.add_argument("--imitate-episodes", type=int, default=200)
+    p.add_argument("--imitate-change-weight", type=float, default=1.0,
+                   help="weight of the samples where the expert changes its command (a guard "
+                        "switching on) in the cloning loss (1: unweighted)")
     p.add_argument("--resume", default=None, metavar="PATH", help="checkpoint (.zip) to resume")
     p.add_argument("--device", default="cpu")
     p.add_argument("--torch-threads", type=int, default=1)
@@ -147,6 +150,22 @@ def resolve_policy(name):
     return getattr(importlib.import_module(module), attr)
 
 
+def policy_context(policy, a, marl_kwargs) -> dict:
+    """What a policy class of ``agents.policies`` must know of the run: the task (its grid
+    layout) and, for the multi-agent window policy, the env's window (default 2)."""
+    import inspect
+
+    if isinstance(policy, str):
+        return {}
+    params = inspect.signature(policy.__init__).parameters
+    out = {"task": a.env} if "task" in params else {}
+    if "window" in params:
+        if not a.marl:
+            raise SystemExit(f"{policy.__name__} is the multi-agent route's policy: add --marl")
+        out["window"] = marl_kwargs.get("window", 2)
+    return out
+
+
 def train_one(a, seed, hyper, kw, out) -> dict:
     """One training seed into ``out``; returns its record (paths, timesteps, test results)."""
     import torch
@@ -208,8 +227,11 @@ def train_one(a, seed, hyper, kw, out) -> dict:
         remaining = max(0, timesteps - model.num_timesteps)
         reset = False
     else:
-        model = cls(resolve_policy(hyper["policy"]), venv, seed=seed, device=a.device, verbose=a.verbose,
-                    tensorboard_log=str(out / "tb"), **algo_kwargs(a, hyper, n_slots))
+        policy = resolve_policy(hyper["policy"])
+        akw = algo_kwargs(a, hyper, n_slots)
+        akw["policy_kwargs"] = {**akw["policy_kwargs"], **policy_context(policy, a, marl_kwargs)}
+        model = cls(policy, venv, seed=seed, device=a.device, verbose=a.verbose,
+                    tensorboard_log=str(out / "tb"), **akw)
         remaining = timesteps
         reset = True
         if a.imitate:
@@ -218,13 +240,14 @@ def train_one(a, seed, hyper, kw, out) -> dict:
 
             expert = reference_policies(a.imitate)["feedback"]
             if a.marl:
-                obs, acts = imitation.expert_data_marl(a.env, train_kw, marl_kwargs, expert,
+                obs, acts, changed = imitation.expert_data_marl(a.env, train_kw, marl_kwargs, expert,
                                                        a.imitate_episodes, 10_000 * (seed + 1))
             else:
-                obs, acts = imitation.expert_data(a.env, train_kw, expert, a.imitate_episodes,
+                obs, acts, changed = imitation.expert_data(a.env, train_kw, expert, a.imitate_episodes,
                                                   10_000 * (seed + 1))
             record["imitation"] = {"references": a.imitate, "episodes": a.imitate_episodes,
-                                   **imitation.pretrain(model, obs, acts, seed=seed)}
+                                   **imitation.pretrain(model, obs, acts, seed=seed, changed=changed,
+                                                       change_weight=a.imitate_change_weight)}
             (out / "run_config.json").write_text(json.dumps(record, indent=2, default=str))
             if a.verbose:
                 print("imitation:", record["imitation"])

@@ -7,56 +7,78 @@ controller's actions (mean squared error), sets the policy's spread to ``log_std
 lets PPO continue from there. Why: PPO from scratch (3 seeds, 2.5e5 steps) never learned to
 react to the hidden patch (``docs/control.md``); a demonstration puts it where that reaction
 is already made, and RL can then improve on it or not, which the evaluation shows.
+
+The samples that decide an episode are rare: a guard switches on once or twice per episode, in
+1% of the multi-agent samples, and a clone that matches 99.5% of all signs matched 25% of those
+(``docs/control.md``). Both data functions therefore mark the samples where the expert changes
+its command (``changed``), ``pretrain`` can weight them (``change_weight``, ``train.py
+--imitate-change-weight``) and reports the agreement on them apart.
 """
 from __future__ import annotations
 
 import numpy as np
 
 
+CHANGE = 0.5  # action units: a command that moves by more than this is a change (a guard on)
+
+
+def _changed(a, prev):
+    """Per entry: the expert's command moved by more than ``CHANGE`` since its last one."""
+    return np.abs(a - (a if prev is None else prev)) > CHANGE
+
+
 def expert_data(env_id, env_kwargs, make_expert, episodes, seed):
-    """(observations (N, D), actions (N, A)) of ``episodes`` episodes of ``make_expert(env)``
-    from ``reset(seed=seed + k)`` (flat observations)."""
+    """(observations (N, D), actions (N, A), changed (N,)) of ``episodes`` episodes of
+    ``make_expert(env)`` from ``reset(seed=seed + k)`` (flat observations); ``changed``: any
+    region's command moved by more than ``CHANGE`` since the step before (never at step 0)."""
     from .evaluation import make_env
 
     env = make_env(env_id, {**env_kwargs, "flat": True})
-    obs_all, act_all = [], []
+    obs_all, act_all, changed = [], [], []
     try:
         expert = make_expert(env)
         for k in range(episodes):
             expert.reset(seed + k)
             obs, _ = env.reset(seed=seed + k)
-            done = False
+            done, prev = False, None
             while not done:
-                a = np.asarray(expert.act(obs), np.float32)
+                command = np.asarray(expert.act(obs), np.float32)
+                a = command.reshape(-1)
                 obs_all.append(obs.copy())
-                act_all.append(a.reshape(-1))
-                obs, _, term, trunc, _ = env.step(a)
+                act_all.append(a)
+                changed.append(_changed(a, prev).any())
+                prev = a
+                obs, _, term, trunc, _ = env.step(command)
                 done = term or trunc
     finally:
         env.close()
-    return np.array(obs_all, np.float32), np.array(act_all, np.float32)
+    return np.array(obs_all, np.float32), np.array(act_all, np.float32), np.array(changed)
 
 
 def expert_data_marl(env_id, env_kwargs, marl_kwargs, make_expert, episodes, seed):
     """The multi-agent form of ``expert_data``: the expert acts on the task's observation of the
     whole tissue (``state()`` of the parallel env: the single-agent flat observation), and each
     agent's sample is (its own observation, the expert's action for its region). Returns
-    (observations (N * agents, d), actions (N * agents, 1))."""
+    (observations (N * agents, d), actions (N * agents, 1), changed (N * agents,): the
+    region's command moved by more than ``CHANGE`` since the step before)."""
     from .evaluation import make_env
 
     single = make_env(env_id, {**env_kwargs, "flat": True})
     env = make_env(env_id, env_kwargs, marl=True, marl_kwargs={**marl_kwargs, "flat": True})
-    obs_all, act_all = [], []
+    obs_all, act_all, changed = [], [], []
     try:
         expert = make_expert(single)
         for k in range(episodes):
             expert.reset(seed + k)
             obs, _ = env.reset(seed=seed + k)
+            prev = None
             while env.agents:
                 a = np.asarray(expert.act(env.state()), np.float32).reshape(-1)
                 if a.shape[0] != len(env.agents):
                     raise ValueError(f"the expert gives {a.shape[0]} actions for "
                                      f"{len(env.agents)} agents (one per region expected)")
+                changed.extend(_changed(a, prev))
+                prev = a
                 for i, agent in enumerate(env.agents):
                     obs_all.append(np.asarray(obs[agent], np.float32).copy())
                     act_all.append(a[i:i + 1])
@@ -65,13 +87,16 @@ def expert_data_marl(env_id, env_kwargs, marl_kwargs, make_expert, episodes, see
     finally:
         env.close()
         single.close()
-    return np.array(obs_all, np.float32), np.array(act_all, np.float32)
+    return np.array(obs_all, np.float32), np.array(act_all, np.float32), np.array(changed)
 
 
-def pretrain(model, obs, acts, epochs=20, batch_size=256, lr=1e-3, log_std=-1.5, seed=0):
+def pretrain(model, obs, acts, epochs=20, batch_size=256, lr=1e-3, log_std=-1.5, seed=0,
+             changed=None, change_weight=1.0):
     """Fit ``model.policy``'s mean action to ``acts`` on ``obs`` (normalised as the model's
-    ``VecNormalize`` will, whose statistics are set from ``obs``); returns the final mean
-    squared error and the fraction of actions whose sign it matches."""
+    ``VecNormalize`` will, whose statistics are set from ``obs``), the samples marked
+    ``changed`` weighted ``change_weight`` times the others; returns the final (unweighted)
+    mean squared error, the fraction of actions whose sign it matches, and with ``changed``
+    that fraction on the changed samples."""
     import torch
 
     norm = model.get_vec_normalize_env()
@@ -85,19 +110,33 @@ def pretrain(model, obs, acts, epochs=20, batch_size=256, lr=1e-3, log_std=-1.5,
     dev = policy.device
     X = torch.as_tensor(x, dtype=torch.float32, device=dev)
     Y = torch.as_tensor(acts, dtype=torch.float32, device=dev)
+    if change_weight <= 0 or not np.isfinite(change_weight):
+        raise ValueError(f"change_weight must be a positive number, got {change_weight}")
+    mark = np.zeros(len(obs), bool) if changed is None else np.asarray(changed, bool)
+    if mark.shape != (len(obs),):
+        raise ValueError(f"changed has shape {mark.shape}, expected ({len(obs)},)")
+    W = torch.as_tensor(np.where(mark, change_weight, 1.0), dtype=torch.float32, device=dev)
     opt = torch.optim.Adam(policy.parameters(), lr=lr)
     gen = torch.Generator().manual_seed(seed)
     for _ in range(epochs):
         for idx in torch.randperm(len(X), generator=gen).split(batch_size):
             mean = policy.get_distribution(X[idx]).distribution.mean
-            loss = ((mean - Y[idx]) ** 2).mean()
+            w = W[idx]
+            loss = (w[:, None] * (mean - Y[idx]) ** 2).mean() / w.mean()
             opt.zero_grad()
             loss.backward()
             opt.step()
     with torch.no_grad():
         mean = policy.get_distribution(X).distribution.mean
         mse = float(((mean - Y) ** 2).mean())
-        agree = float((torch.sign(mean) == torch.sign(Y)).float().mean())
+        same = (torch.sign(mean) == torch.sign(Y)).float()
+        agree = float(same.mean())
+        out = {"mse": mse, "sign_agreement": agree, "samples": int(len(X))}
+        if changed is not None:
+            m = torch.as_tensor(mark, device=dev)
+            out["changed"] = int(mark.sum())
+            out["change_weight"] = float(change_weight)
+            out["sign_agreement_changed"] = float(same[m].mean()) if mark.any() else None
         if hasattr(policy, "log_std"):
             policy.log_std.fill_(log_std)
-    return {"mse": mse, "sign_agreement": agree, "samples": int(len(X))}
+    return out

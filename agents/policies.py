@@ -9,6 +9,12 @@ grids back into channels (C, gy, gx), runs two periodic 3 x 3 convolutions, and 
 * the actor: per bin a 1 x 1 convolution, averaged over the bins of each action region: the mean
   action of region r depends on the observation around r by the same weights for every r;
 * the critic: a small MLP on the pooled features.
+
+``WindowConvPolicy`` is the same actor for one agent of the multi-agent route (``train.py
+--marl``): the agent's window of the grids, two unpadded 3 x 3 convolutions (the window's margin
+plays the periodic padding), the 1 x 1 head averaged over the agent's own bins. With the same
+weights and no normalisation it gives every region the action ``RegionConvPolicy`` gives it
+(tested): the two routes then differ only in how they learn, not in what they can express.
 """
 from __future__ import annotations
 
@@ -94,5 +100,88 @@ class RegionConvPolicy(ActorCriticPolicy):
         super()._build(lr_schedule)
         fx = self.features_extractor
         self.action_net = RegionHead(fx.channels, fx.grid, fx.regions)
+        self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1),
+                                              **self.optimizer_kwargs)
+
+
+def window_layout(task: str, window: int, env_kwargs=None):
+    """(slices of the grid channels in an agent's flat observation, window shape, bins per
+    region) of the multi-agent env of a task."""
+    from agents.evaluation import make_env
+
+    env = make_env(task, dict(env_kwargs or {}), marl=True,
+                   marl_kwargs={"flat": True, "window": window})
+    try:
+        layout = env.layout
+        chans = [(layout[k][0].start, int(np.prod(layout[k][1])))
+                 for k in GRID_KEYS if k in layout]
+        shape = layout["zeta"][1]
+        return chans, tuple(shape), tuple(env.bins)
+    finally:
+        env.close()
+
+
+class WindowExtractor(BaseFeaturesExtractor):
+    """An agent's window of the grids as channels, two unpadded 3 x 3 convolutions; features =
+    (channels, wy - 4, wx - 4) flattened. Needs ``window >= 2`` (the receptive field of the two
+    convolutions over the agent's own bins)."""
+
+    def __init__(self, observation_space, task="vertex_env/Disturbance-v1", window=2,
+                 channels=16, env_kwargs=None):
+        if window < 2:
+            raise ValueError(f"WindowConvPolicy needs window >= 2 bins (the receptive field of "
+                             f"its two 3 x 3 convolutions), got {window}")
+        chans, (wy, wx), bins = window_layout(task, window, env_kwargs)
+        idx = np.concatenate([np.arange(s, s + n) for s, n in chans])
+        n_in = len(idx) // (wy * wx)
+        super().__init__(observation_space, channels * (wy - 4) * (wx - 4))
+        self.register_buffer("idx", torch.as_tensor(idx, dtype=torch.long), persistent=False)
+        self.shape = (n_in, wy, wx)
+        self.out_shape = (wy - 4, wx - 4)
+        self.window, self.bins, self.channels = window, bins, channels
+        self.net = nn.Sequential(nn.Conv2d(n_in, channels, 3), nn.ReLU(),
+                                 nn.Conv2d(channels, channels, 3), nn.ReLU())
+
+    def forward(self, obs):
+        x = obs.index_select(1, self.idx).reshape(-1, *self.shape)
+        return self.net(x).flatten(1)
+
+
+class WindowHead(nn.Module):
+    """Window features -> the agent's mean action: 1 x 1 convolution over its own bins (the
+    centre of the feature map), averaged."""
+
+    def __init__(self, channels, out_shape, bins, window):
+        super().__init__()
+        self.channels, self.out_shape = channels, out_shape
+        self.o, self.bins = window - 2, bins
+        self.conv = nn.Conv2d(channels, 1, 1)
+        nn.init.orthogonal_(self.conv.weight, gain=0.01)
+        nn.init.zeros_(self.conv.bias)
+
+    def forward(self, latent):
+        x = latent.reshape(-1, self.channels, *self.out_shape)
+        o, (by, bx) = self.o, self.bins
+        return self.conv(x[:, :, o:o + by, o:o + bx]).mean(dim=(2, 3))
+
+
+class WindowConvPolicy(ActorCriticPolicy):
+    """PPO's actor-critic for one agent of the multi-agent route: ``WindowExtractor`` features,
+    ``WindowHead`` as the actor's mean, an MLP critic on the window's features."""
+
+    def __init__(self, *args, task="vertex_env/Disturbance-v1", window=2, channels=16,
+                 env_kwargs=None, **kwargs):
+        kwargs.setdefault("features_extractor_class", WindowExtractor)
+        kwargs.setdefault("features_extractor_kwargs",
+                          {"task": task, "window": window, "channels": channels,
+                           "env_kwargs": env_kwargs})
+        kwargs.setdefault("net_arch", {"pi": [], "vf": [64]})
+        kwargs.setdefault("share_features_extractor", True)
+        super().__init__(*args, **kwargs)
+
+    def _build(self, lr_schedule) -> None:
+        super()._build(lr_schedule)
+        fx = self.features_extractor
+        self.action_net = WindowHead(fx.channels, fx.out_shape, fx.bins, fx.window)
         self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1),
                                               **self.optimizer_kwargs)

@@ -39,10 +39,11 @@ def test_multi_agent_demonstration_gives_each_agent_its_regions_action():
             ry, rx = self.spec.action_shape
             return (np.arange(ry * rx).reshape(ry, rx) % 3 - 1).astype(np.float32)
 
-    obs, acts = expert_data_marl("vertex_env/Disturbance-v1", kw, {}, lambda e: Stripes(
+    obs, acts, changed = expert_data_marl("vertex_env/Disturbance-v1", kw, {}, lambda e: Stripes(
         EnvSpec.of(e)), episodes=1, seed=5)
     n = 16
     assert acts.shape == (len(obs), 1) and len(obs) % n == 0
+    assert changed.shape == (len(obs),) and not changed.any()  # a fixed pattern never changes
     np.testing.assert_array_equal(acts[:n, 0], np.arange(n) % 3 - 1)
     single = make_env("vertex_env/Disturbance-v1", {**kw, "flat": True})
     single.reset(seed=5)
@@ -51,3 +52,50 @@ def test_multi_agent_demonstration_gives_each_agent_its_regions_action():
     multi.reset(seed=5)
     multi.step({a: np.array([float(k % 3 - 1)], np.float32) for k, a in enumerate(multi.agents)})
     np.testing.assert_array_equal(single.unwrapped.sim.tissue.zeta, multi.task.sim.tissue.zeta)
+
+
+def test_changed_samples_are_the_switches_and_their_weight_counts():
+    """A demonstrator that switches its regions on at step 3: exactly those samples are marked,
+    and weighting them makes the clone match them better."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.baselines import EnvSpec, Policy
+    from agents.imitation import expert_data, pretrain
+    from vertex_env.envs import factory
+
+    kw = dict(nx=8, ny=8, warmup=5.0, bank_size=2, control_interval=0.5)
+
+    class Switch(Policy):
+        def reset(self, seed=None):
+            self.n = 0
+
+        def act(self, observation):
+            self.n += 1
+            on = self.n > 3
+            return np.where(np.arange(16).reshape(4, 4) < 8, -1.0 if on else 1.0,
+                            1.0).astype(np.float32)
+
+    obs, acts, changed = expert_data("vertex_env/Disturbance-v1", kw,
+                                     lambda e: Switch(EnvSpec.of(e)), episodes=2, seed=5)
+    steps = len(obs) // 2
+    expected = np.zeros(len(obs), bool)
+    expected[[3, steps + 3]] = True
+    np.testing.assert_array_equal(changed, expected)
+    # a rule the policy cannot learn exactly: a rare label that contradicts its neighbours
+    venv = VecNormalize(factory.make("vertex_env/Disturbance-v1", "sb3", 1, seed=0, flat=True,
+                                     **kw))
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(2000, venv.observation_space.shape[0])).astype(np.float32)
+    y = np.ones((2000, 16), np.float32)
+    rare = np.zeros(2000, bool)
+    rare[:40] = True
+    y[rare] = -1.0
+    scores = []
+    for w in (1.0, 50.0):
+        model = PPO("MlpPolicy", venv, n_steps=16, batch_size=32, seed=0, device="cpu",
+                    policy_kwargs={"net_arch": [8]})
+        scores.append(pretrain(model, x, y, epochs=5, changed=rare, change_weight=w))
+    assert scores[1]["sign_agreement_changed"] > scores[0]["sign_agreement_changed"]
+    assert scores[0]["changed"] == 40
+    venv.close()

@@ -52,3 +52,38 @@ def test_actions_are_local(policy):
     diff = np.abs(_mean(pol, obs).reshape(ry, rx) - base)
     assert diff[0, 0] > 0
     assert diff[2, 2] == 0  # two 3 x 3 convolutions reach 2 bins: region (2, 2) is 4 away
+
+
+def test_window_policy_gives_each_agent_its_region_action(policy):
+    """The multi-agent route's actor with the single-agent actor's weights: on the windows of
+    one tissue state, every agent's mean action equals its region's (no normalisation)."""
+    from agents.evaluation import make_env
+    from agents.policies import WindowConvPolicy
+
+    pol, env = policy
+    marl = make_env("vertex_env/Disturbance-v1", {}, marl=True, marl_kwargs={"flat": True})
+    try:
+        marl.reset(seed=3)
+        for _ in range(3):  # a state with some structure in every grid
+            marl.step({a: np.array([0.3], np.float32) for a in marl.agents})
+        windows = marl.observations_array()
+        state = marl.state()
+        agent = marl.possible_agents[0]
+        wpol = WindowConvPolicy(marl.observation_space(agent), marl.action_space(agent),
+                                lambda _: 3e-4)
+    finally:
+        marl.close()
+    wpol.features_extractor.net.load_state_dict(pol.features_extractor.net.state_dict())
+    wpol.action_net.conv.load_state_dict(pol.action_net.conv.state_dict())
+    with torch.no_grad():
+        per_agent = wpol.get_distribution(torch.as_tensor(windows)).distribution.mean[:, 0]
+    region = _mean(pol, state)
+    np.testing.assert_allclose(per_agent.numpy(), region, rtol=1e-5, atol=1e-6)
+    assert np.ptp(region) > 1e-3
+
+
+def test_window_policy_refuses_a_small_window():
+    from agents.policies import WindowExtractor
+
+    with pytest.raises(ValueError, match="window >= 2"):
+        WindowExtractor(None, window=1)
