@@ -140,3 +140,83 @@ def pretrain(model, obs, acts, epochs=20, batch_size=256, lr=1e-3, log_std=-1.5,
         if hasattr(policy, "log_std"):
             policy.log_std.fill_(log_std)
     return out
+
+
+def clone_agreement(model, normalizer, env_id, env_kwargs, marl_kwargs, make_expert, seeds):
+    """Where a multi-agent clone departs from its expert, on the clone's own episodes.
+
+    The clone acts; the expert is fed the same states, its guard memory set each step to the
+    regions the clone has guarded (``guarded``: commanded below 0), and says what it would do.
+    Returns counts of sign agreement on the expert's three kinds of sample: ``on`` (it switches a
+    guard on), ``hold`` (a guard already on) and ``free``, and the clone's returns."""
+    from .baselines import EnvSpec, SB3Policy
+    from .evaluation import make_env
+
+    single = make_env(env_id, {**env_kwargs, "flat": True})
+    env = make_env(env_id, env_kwargs, marl=True, marl_kwargs={**marl_kwargs, "flat": True})
+    clone = SB3Policy(EnvSpec.of(env), model, True, "clone", normalizer)
+    counts = {f"{k}_{x}": 0 for k in ("on", "hold", "free") for x in ("agree", "n")}
+    returns = []
+    try:
+        for seed in seeds:
+            expert = make_expert(single)
+            expert.reset(seed)
+            obs, _ = env.reset(seed=seed)
+            total = 0.0
+            while env.agents:
+                before = expert.guarded.reshape(-1).copy()
+                t = np.asarray(expert.act(env.state()), np.float32).reshape(-1)
+                a = clone.act_batch([obs[ag] for ag in env.agents]).reshape(-1)
+                same = np.sign(a) == np.sign(t)
+                for kind, m in (("on", (t < 0) & ~before), ("hold", (t < 0) & before),
+                                ("free", t >= 0)):
+                    counts[f"{kind}_n"] += int(m.sum())
+                    counts[f"{kind}_agree"] += int(same[m].sum())
+                expert.guarded = (a < 0).reshape(expert.guarded.shape)
+                obs, _, _, _, infos = env.step({ag: a[i:i + 1] for i, ag in enumerate(env.agents)})
+                total += infos[env.possible_agents[0]]["task_reward"]
+            returns.append(total)
+    finally:
+        env.close()
+        single.close()
+    return {**counts, "returns": returns}
+
+
+def main(argv=None):
+    """``python -m agents.imitation agreement RUN --seeds A-B --bank-seed 1``: a multi-agent
+    clone's agreement with its expert by kind of sample (``clone_agreement``)."""
+    import argparse
+    import json
+    from pathlib import Path
+
+    from .controllers import reference_policies
+    from .evaluation import load_run, parse_seeds, run_config_of
+
+    p = argparse.ArgumentParser(description=clone_agreement.__doc__.split("\n")[0])
+    p.add_argument("what", choices=("agreement",))
+    p.add_argument("run", help="a multi-agent run folder (model.zip, vecnormalize.pkl)")
+    p.add_argument("--references", default=None,
+                   help="references.json of the expert (default: the run's --imitate)")
+    p.add_argument("--seeds", default="2000-2015")
+    p.add_argument("--bank-seed", type=int, default=1)
+    a = p.parse_args(argv)
+    model, norm, path = load_run(a.run)
+    cfg = json.loads(Path(run_config_of(path)).read_text())
+    if not cfg.get("marl"):
+        raise SystemExit(f"{a.run} is not a multi-agent run")
+    refs = a.references or cfg.get("imitation", {}).get("references")
+    if refs is None:
+        raise SystemExit("give --references: the run was not cloned from one")
+    marl_kwargs = {k: v for k, v in cfg["marl_kwargs"].items() if k != "flat"}
+    out = clone_agreement(model, norm, cfg["env"], {**cfg["env_kwargs"], "bank_seed": a.bank_seed},
+                          marl_kwargs, reference_policies(refs)["feedback"], parse_seeds(a.seeds))
+    for kind in ("on", "hold", "free"):
+        n = out[f"{kind}_n"]
+        print(f"{kind:>5}: {out[f'{kind}_agree']} / {n} signs agree"
+              + (f" ({out[f'{kind}_agree'] / n:.0%})" if n else ""))
+    print(f"return: mean {np.mean(out['returns']):.2f} over {len(out['returns'])} seeds")
+    return out
+
+
+if __name__ == "__main__":
+    main()

@@ -99,3 +99,23 @@ def test_changed_samples_are_the_switches_and_their_weight_counts():
     assert scores[1]["sign_agreement_changed"] > scores[0]["sign_agreement_changed"]
     assert scores[0]["changed"] == 40
     venv.close()
+
+
+def test_clone_agreement_counts_every_sample_by_kind():
+    """A 'clone' that never guards: it agrees on every free sample and on no guard, and the
+    three kinds add up to agents x steps."""
+    from agents.baselines import EnvSpec
+    from agents.controllers import DisturbanceFeedback
+    from agents.imitation import clone_agreement
+
+    class Never:
+        def predict(self, obs, deterministic=True):
+            return np.ones((len(obs), 1), np.float32), None
+
+    kw = dict(nx=8, ny=8, warmup=5.0, bank_size=2, control_interval=0.5)
+    out = clone_agreement(Never(), None, "vertex_env/Disturbance-v1", kw, {},
+                          lambda e: DisturbanceFeedback(EnvSpec.of(e), delta=-1.0), [5])
+    assert out["free_agree"] == out["free_n"]
+    assert out["on_n"] > 0 and out["on_agree"] == 0 and out["hold_agree"] == 0
+    total = out["on_n"] + out["hold_n"] + out["free_n"]
+    assert total % 16 == 0 and total > 0
