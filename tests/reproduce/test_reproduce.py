@@ -241,6 +241,14 @@ def test_cli_reproduce_tiny_on_a_given_scheduler(tmp_path, client):
     captions = (out / "figures" / "captions.md").read_text()
     assert "core-hours" in captions and f"--only snapshots --out {out}" in captions
     assert (out / "claims.md").exists()
+    # the default sets are A, B and C: the stored dynamics (A and B) is a part half done
+    assert cli.main(["reproduce", "--tiny", "--out", str(out), "--figures-only",
+                     "--complete-only"]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert "fig2" not in report["figures"] and "fig1b" in report["figures"]
+    assert cli.main(["reproduce", "--tiny", "--out", str(out), "--figures-only",
+                     "--complete-only", "--sets", "A=3.2:-0.18,B=3.6:-0.3"]) == 0
+    assert "fig2" in json.loads((out / "report.json").read_text())["figures"]
 
 
 def test_cli_estimate_counts_what_is_left(tmp_path, capsys, client):

@@ -5,6 +5,7 @@
     vertex-env reproduce --paper --only dynamics --t-end 4e5 --out DIR  # extend stored runs
     vertex-env reproduce --paper --estimate --out DIR                   # cost, runs nothing
     vertex-env reproduce --figures-only --out DIR                       # redraw from the files
+    vertex-env reproduce --paper --figures-only --complete-only --out DIR  # complete parts only
 """
 from __future__ import annotations
 
@@ -54,6 +55,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=int, help="local cluster: worker processes (default: cores)")
     p.add_argument("--figures-only", action="store_true",
                    help="run nothing; draw the figures and claims from the stored files")
+    p.add_argument("--complete-only", action="store_true",
+                   help="draw figures and claims only from the parts of --only whose every run "
+                        "is stored to its end time (a part half done would give rows measured "
+                        "on a fraction of its runs)")
     p.add_argument("--no-figures", action="store_true", help="run only, draw nothing")
     p.add_argument("--checkpoint-every", type=float, default=600.0, metavar="SECONDS",
                    help="wall seconds between checkpoints of a long run (default 600)")
@@ -115,6 +120,20 @@ def estimate(run_sets, files) -> list:
         hours = sum(r.core_seconds(done_steps.get(r.name, 0)) for r in todo) / 3600.0
         rows.append((rs.name, len(todo), len(rs.runs) - len(todo), hours))
     return rows
+
+
+def drawable(files, run_sets, complete_only) -> dict:
+    """``{part: path}`` of the stored files the figures and claims are drawn from: every file
+    present, or with ``complete_only`` those of the run sets with no run left to do."""
+    present = {k: str(v) for k, v in files.items() if v.exists()}
+    if not complete_only:
+        return present
+    done = {part for part, todo, _, _ in estimate(run_sets, files) if todo == 0}
+    left = sorted(set(present) - done)
+    if left:
+        print(f"  --complete-only: leaving out {', '.join(left)} (runs still to do, or not "
+              f"in --only)", file=sys.stderr)
+    return {k: v for k, v in present.items() if k in done}
 
 
 def run(args) -> int:
@@ -211,7 +230,7 @@ def run(args) -> int:
         from .claims import write_claims
         from .figures import make_all
 
-        present = {k: str(v) for k, v in files.items() if v.exists()}
+        present = drawable(files, run_sets, args.complete_only)
         t0 = time.perf_counter()
         # the labels stored in the file, unless --sets names some
         made = make_all(present, out / "figures",
