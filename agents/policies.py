@@ -83,7 +83,18 @@ class RegionHead(nn.Module):
         return nn.functional.avg_pool2d(x, (self.by, self.bx)).flatten(1)
 
 
-class RegionConvPolicy(ActorCriticPolicy):
+class _ConvActorCritic(ActorCriticPolicy):
+    """PPO's actor-critic whose actor mean is ``self._head(features_extractor)`` on the
+    extractor's per-bin features (``net_arch`` pi = []) and whose critic is an MLP."""
+
+    def _build(self, lr_schedule) -> None:
+        super()._build(lr_schedule)
+        self.action_net = self._head(self.features_extractor)
+        self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1),
+                                              **self.optimizer_kwargs)
+
+
+class RegionConvPolicy(_ConvActorCritic):
     """PPO's actor-critic with ``GridExtractor`` features, ``RegionHead`` as the actor's mean
     and an MLP critic (``net_arch`` pi = [] so that the actor sees the per-bin features)."""
 
@@ -96,12 +107,9 @@ class RegionConvPolicy(ActorCriticPolicy):
         kwargs.setdefault("share_features_extractor", True)
         super().__init__(*args, **kwargs)
 
-    def _build(self, lr_schedule) -> None:
-        super()._build(lr_schedule)
-        fx = self.features_extractor
-        self.action_net = RegionHead(fx.channels, fx.grid, fx.regions)
-        self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1),
-                                              **self.optimizer_kwargs)
+    @staticmethod
+    def _head(fx):
+        return RegionHead(fx.channels, fx.grid, fx.regions)
 
 
 def window_layout(task: str, window: int, env_kwargs=None):
@@ -165,7 +173,7 @@ class WindowHead(nn.Module):
         return self.conv(x[:, :, o:o + by, o:o + bx]).mean(dim=(2, 3))
 
 
-class WindowConvPolicy(ActorCriticPolicy):
+class WindowConvPolicy(_ConvActorCritic):
     """PPO's actor-critic for one agent of the multi-agent route: ``WindowExtractor`` features,
     ``WindowHead`` as the actor's mean, an MLP critic on the window's features."""
 
@@ -179,9 +187,6 @@ class WindowConvPolicy(ActorCriticPolicy):
         kwargs.setdefault("share_features_extractor", True)
         super().__init__(*args, **kwargs)
 
-    def _build(self, lr_schedule) -> None:
-        super()._build(lr_schedule)
-        fx = self.features_extractor
-        self.action_net = WindowHead(fx.channels, fx.out_shape, fx.bins, fx.window)
-        self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1),
-                                              **self.optimizer_kwargs)
+    @staticmethod
+    def _head(fx):
+        return WindowHead(fx.channels, fx.out_shape, fx.bins, fx.window)
