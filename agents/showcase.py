@@ -89,43 +89,57 @@ def _stack(frames, labels):
     return np.concatenate([pad[0], gap, pad[1]], axis=1)
 
 
-def patch_response(make_policy, env_kwargs, seeds, window=8, env_id="vertex_env/Disturbance-v1"):
+def patch_response(make_policy, env_kwargs, seeds, window=8, env_id="vertex_env/Disturbance-v1",
+                   marl_kwargs=None):
     """Does a Disturbance-v1 controller use the state? For each seed, the same start state and
     draws with and without the patch: the mean action over the regions holding the patch's
     cells minus that over the other regions, in the ``window`` steps after the onset. A policy
     that ignores the tissue gives the same number in both runs. With several patches
     (TwoDisturbances-v1) it is the first to appear, and the window ends where the next one
-    appears. Returns per-seed rows ``(seed, with_patch, without_patch)`` (NaN where the window
-    is empty: the episode ended, or the next patch came on the same step)."""
+    appears. ``marl_kwargs``: a multi-agent policy, run on the parallel env (one action per
+    agent = region). Returns per-seed rows ``(seed, with_patch, without_patch)`` (NaN where the
+    window is empty: the episode ended, or the next patch came on the same step)."""
     from vertex_env.envs.disturbance import patch_cells
 
     from .evaluation import make_env
 
+    marl = marl_kwargs is not None
     rows = []
     for seed in seeds:
         out = []
         for disturbance in (True, False):
-            env = make_env(env_id, {**env_kwargs, "disturbance": disturbance})
+            env = make_env(env_id, {**env_kwargs, "disturbance": disturbance}, marl=marl,
+                           marl_kwargs=marl_kwargs)
+            task = env.task if marl else env.unwrapped
             try:
                 pol = make_policy(env)
                 pol.reset(seed)
                 obs, _ = env.reset(seed=seed)
-                eng = env.unwrapped.engine
+                eng = task.engine
                 patches = sorted(eng.params[0]["patches"], key=lambda q: q["onset"])
                 onset, centre = patches[0]["onset"], patches[0]["centre"]
                 stop = min([onset + window] + [q["onset"] for q in patches[1:]])
                 acts, n, done = [], 0, False
                 while not done and n < stop:
-                    a = np.asarray(pol.act(obs), float).reshape(-1)
+                    if marl:
+                        a = np.asarray(pol.act_batch([obs[ag] for ag in env.agents]),
+                                       float).reshape(-1)
+                    else:
+                        a = np.asarray(pol.act(obs), float).reshape(-1)
                     if n == onset:  # the patch: the cells near the centre at the onset
-                        cells = patch_cells(env.unwrapped.sim, eng.geoms[0], centre,
-                                            env.unwrapped.config["patch_radius"])
-                        regions = np.unique(env.unwrapped.region_of_cell[cells])
+                        cells = patch_cells(task.sim, eng.geoms[0], centre,
+                                            task.config["patch_radius"])
+                        regions = np.unique(task.region_of_cell[cells])
                     if n > onset:
                         acts.append(a)
-                    obs, _, term, trunc, _ = env.step(a.reshape(env.action_space.shape)
-                                                      .astype(np.float32))
-                    done = term or trunc
+                    if marl:
+                        obs, _, _, _, _ = env.step({ag: a[i:i + 1].astype(np.float32)
+                                                    for i, ag in enumerate(env.agents)})
+                        done = not env.agents
+                    else:
+                        obs, _, term, trunc, _ = env.step(a.reshape(env.action_space.shape)
+                                                          .astype(np.float32))
+                        done = term or trunc
                     n += 1
             finally:
                 env.close()
@@ -201,8 +215,9 @@ def main(argv=None):
         model, norm, file = load_run(a.model)
         run = json.loads(file.with_name("run_config.json").read_text())
         kw = {**run["env_kwargs"], "bank_seed": a.bank_seed}
+        marl_kwargs = run["marl_kwargs"] if run.get("marl") else None
         rows = patch_response(sb3_policy(model, "ppo", normalizer=norm), kw, parse_seeds(a.seeds),
-                              env_id=a.env or run["env"])
+                              env_id=a.env or run["env"], marl_kwargs=marl_kwargs)
         full = [r for r in rows if np.isfinite(r[1]) and np.isfinite(r[2])]
         iv = paired_difference_ci([r[1] for r in full], [r[2] for r in full])
         print(f"patch regions minus the others, mean action over the 8 steps after the onset: "

@@ -135,3 +135,27 @@ def test_side_by_side_gif(tmp_path):
                             lambda env: ConstantZeta(EnvSpec.of(env)), 4, tmp_path / "x.gif")
     frames = iio.imread(path)
     assert frames.shape[0] == 4 and frames.shape[2] >= 2 * 120 + 8
+
+
+def test_patch_response_single_and_multi_agent():
+    """A fixed pattern reads the same with and without the patch, on the single-agent env and
+    (one action per agent) on the parallel env alike; the feedback controller reacts."""
+    from agents.baselines import EnvSpec, Policy
+    from agents.controllers import DisturbanceFeedback
+    from agents.showcase import patch_response
+
+    kw = dict(nx=12, ny=12, warmup=5.0, bank_size=2, control_interval=0.5, onset=(2, 4))
+
+    class Stripes(Policy):
+        def act(self, observation):
+            return (np.arange(16).reshape(4, 4) % 3 - 1).astype(np.float32)
+
+        def act_batch(self, observations):
+            return (np.arange(len(observations)) % 3 - 1).astype(np.float32)[:, None]
+
+    single = patch_response(lambda e: Stripes(EnvSpec.of(e)), kw, [5, 6])
+    multi = patch_response(lambda e: Stripes(EnvSpec.of(e)), kw, [5, 6], marl_kwargs={})
+    assert np.isfinite(np.array(single)).all() and np.allclose(single, multi)
+    assert all(r[1] == r[2] for r in single if np.isfinite(r[1]))
+    fb = patch_response(lambda e: DisturbanceFeedback(EnvSpec.of(e), delta=0.0), kw, [5, 6])
+    assert any(r[1] < r[2] for r in fb)
