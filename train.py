@@ -313,6 +313,7 @@ def train_one(a, seed, hyper, kw, out) -> dict:
         print(ev.markdown_table(results))
     else:
         training.plot_learning_curve(out / "episodes.csv", out / "learning_curve.png",
+                                     agents_per_step=(n_slots // n_envs) if a.marl else 1,
                                      validation=training.read_validation(out / "evaluations.npz"))
     print(f"seed {seed}: {model.num_timesteps} timesteps in {train_seconds:.0f} s "
           f"({result['env_steps_per_second']:.0f}/s); model {model_path}")
