@@ -74,30 +74,31 @@ def make_env(env_id, env_kwargs=None, marl=False, marl_kwargs=None):
 
 
 # ---------------------------------------------------------------------------- one episode
+def policy_step(env, policy: Policy, obs):
+    """One control step of ``policy`` on a Gymnasium env, or on a PettingZoo parallel env (one
+    action per agent, ``act_batch``): (its actions flattened, the next observation, the task
+    reward, done, the info of the task; of the first agent in the parallel env)."""
+    if hasattr(env, "possible_agents"):
+        agents = list(env.agents)
+        acts = policy.act_batch([obs[a] for a in agents])
+        obs, _, _, _, infos = env.step({a: acts[k] for k, a in enumerate(agents)})
+        info = infos[agents[0]]
+        return np.asarray(acts).reshape(-1), obs, float(info["task_reward"]), not env.agents, info
+    act = policy.act(obs)
+    obs, reward, terminated, truncated, info = env.step(act)
+    return np.asarray(act).reshape(-1), obs, float(reward), terminated or truncated, info
+
+
 def run_episode(env, policy: Policy, seed: int) -> dict:
     """One episode of ``policy`` on ``env`` from ``reset(seed=seed)``; its measures."""
     policy.reset(seed)
-    if hasattr(env, "possible_agents"):  # a PettingZoo parallel env
-        obs, infos = env.reset(seed=seed)
-        total, info, steps = 0.0, None, 0
-        while env.agents:
-            agents = list(env.agents)
-            acts = policy.act_batch([obs[a] for a in agents])
-            obs, _, _, _, infos = env.step({a: acts[k] for k, a in enumerate(agents)})
-            info = infos[agents[0]]
-            total += info["task_reward"]
-            steps += 1
-        box = env.task.sim.tissue.box
-    else:
-        obs, info = env.reset(seed=seed)
-        total, steps = 0.0, 0
-        while True:
-            obs, reward, terminated, truncated, info = env.step(policy.act(obs))
-            total += float(reward)
-            steps += 1
-            if terminated or truncated:
-                break
-        box = env.unwrapped.sim.tissue.box
+    obs, info = env.reset(seed=seed)
+    total, steps, done = 0.0, 0, False
+    while not done:
+        _, obs, reward, done, info = policy_step(env, policy, obs)
+        total += reward
+        steps += 1
+    box = (env.task if hasattr(env, "possible_agents") else env.unwrapped).sim.tissue.box
     d = info.get("target_distance", math.nan)
     if d is not None and math.isinf(d):
         d = 0.5 * math.hypot(box[0], box[1])

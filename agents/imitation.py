@@ -149,12 +149,11 @@ def clone_agreement(model, normalizer, env_id, env_kwargs, marl_kwargs, make_exp
     regions the clone has guarded (``guarded``: commanded below 0), and says what it would do.
     Returns counts of sign agreement on the expert's three kinds of sample: ``on`` (it switches a
     guard on), ``hold`` (a guard already on) and ``free``, and the clone's returns."""
-    from .baselines import EnvSpec, SB3Policy
-    from .evaluation import make_env
+    from .evaluation import make_env, policy_step, sb3_policy
 
     single = make_env(env_id, {**env_kwargs, "flat": True})
     env = make_env(env_id, env_kwargs, marl=True, marl_kwargs={**marl_kwargs, "flat": True})
-    clone = SB3Policy(EnvSpec.of(env), model, True, "clone", normalizer)
+    clone = sb3_policy(model, "clone", normalizer=normalizer)(env)
     counts = {f"{k}_{x}": 0 for k in ("on", "hold", "free") for x in ("agree", "n")}
     returns = []
     try:
@@ -166,15 +165,14 @@ def clone_agreement(model, normalizer, env_id, env_kwargs, marl_kwargs, make_exp
             while env.agents:
                 before = expert.guarded.reshape(-1).copy()
                 t = np.asarray(expert.act(env.state()), np.float32).reshape(-1)
-                a = clone.act_batch([obs[ag] for ag in env.agents]).reshape(-1)
+                a, obs, reward, _, _ = policy_step(env, clone, obs)
                 same = np.sign(a) == np.sign(t)
                 for kind, m in (("on", (t < 0) & ~before), ("hold", (t < 0) & before),
                                 ("free", t >= 0)):
                     counts[f"{kind}_n"] += int(m.sum())
                     counts[f"{kind}_agree"] += int(same[m].sum())
                 expert.guarded = (a < 0).reshape(expert.guarded.shape)
-                obs, _, _, _, infos = env.step({ag: a[i:i + 1] for i, ag in enumerate(env.agents)})
-                total += infos[env.possible_agents[0]]["task_reward"]
+                total += reward
             returns.append(total)
     finally:
         env.close()

@@ -101,7 +101,7 @@ def patch_response(make_policy, env_kwargs, seeds, window=8, env_id="vertex_env/
     window is empty: the episode ended, or the next patch came on the same step)."""
     from vertex_env.envs.disturbance import patch_cells
 
-    from .evaluation import make_env
+    from .evaluation import make_env, policy_step
 
     marl = marl_kwargs is not None
     rows = []
@@ -121,25 +121,13 @@ def patch_response(make_policy, env_kwargs, seeds, window=8, env_id="vertex_env/
                 stop = min([onset + window] + [q["onset"] for q in patches[1:]])
                 acts, n, done = [], 0, False
                 while not done and n < stop:
-                    if marl:
-                        a = np.asarray(pol.act_batch([obs[ag] for ag in env.agents]),
-                                       float).reshape(-1)
-                    else:
-                        a = np.asarray(pol.act(obs), float).reshape(-1)
                     if n == onset:  # the patch: the cells near the centre at the onset
                         cells = patch_cells(task.sim, eng.geoms[0], centre,
                                             task.config["patch_radius"])
                         regions = np.unique(task.region_of_cell[cells])
+                    a, obs, _, done, _ = policy_step(env, pol, obs)
                     if n > onset:
-                        acts.append(a)
-                    if marl:
-                        obs, _, _, _, _ = env.step({ag: a[i:i + 1].astype(np.float32)
-                                                    for i, ag in enumerate(env.agents)})
-                        done = not env.agents
-                    else:
-                        obs, _, term, trunc, _ = env.step(a.reshape(env.action_space.shape)
-                                                          .astype(np.float32))
-                        done = term or trunc
+                        acts.append(a.astype(float))
                     n += 1
             finally:
                 env.close()

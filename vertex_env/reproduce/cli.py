@@ -214,7 +214,7 @@ def run(args) -> int:
                 if not args.no_figures and files[rs.name].exists():  # this part's figures now
                     from .figures import make_all
 
-                    present = {k: str(v) for k, v in files.items() if v.exists()}
+                    present = drawable(files, run_sets, args.complete_only)
                     try:
                         drawn = make_all(present, out / "figures", parts=(rs.name,),
                                          labels=[s[0] for s in sets] if args.sets else None)
