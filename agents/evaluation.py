@@ -426,39 +426,43 @@ def main(argv=None):
     policies = {name: name for name in baselines}
     policies.update(refs)
     marl_kwargs = {}
-    model_names = []
+    asked_kw = dict(env_kwargs)
+    runs = []  # per model: its name, policy, route, multi-agent and env options (its run's)
     asked_env = a.env
     for path in a.model:
         model, norm, file = load_run(path)
         cfg = run_config_of(file)
-        if cfg is not None:
-            run = json.loads(cfg.read_text())
-            if norm is None and run.get("hyperparams", {}).get("normalize") is not None:
-                raise SystemExit(f"{file}: trained with VecNormalize, but its statistics are "
-                                 "not beside it; evaluating without them would be meaningless")
-            env_kwargs = {**run["env_kwargs"], **env_kwargs}
-            a.marl = a.marl or run.get("marl", False)
+        run = json.loads(cfg.read_text()) if cfg is not None else {}
+        if norm is None and run.get("hyperparams", {}).get("normalize") is not None:
+            raise SystemExit(f"{file}: trained with VecNormalize, but its statistics are "
+                             "not beside it; evaluating without them would be meaningless")
+        env_kwargs = {**run.get("env_kwargs", {}), **env_kwargs}
+        marl = a.marl or run.get("marl", False)
+        if marl:
             marl_kwargs = run.get("marl_kwargs", {})
-            trained_on = run.get("env")
-            if asked_env is None and trained_on is not None:
-                if a.env is not None and a.env != trained_on:
-                    raise SystemExit(f"the models were trained on {a.env} and {trained_on}: "
-                                     "give --env to run them on one task")
-                a.env = trained_on
+        trained_on = run.get("env")
+        if asked_env is None and trained_on is not None:
+            if a.env is not None and a.env != trained_on:
+                raise SystemExit(f"the models were trained on {a.env} and {trained_on}: "
+                                 "give --env to run them on one task")
+            a.env = trained_on
         name = f"{file.parent.parent.name}/{file.parent.name}" if file.stem == "best_model" \
             else f"{file.parents[2].name}/{file.parents[1].name}/{file.stem}" \
             if file.parent.name == "checkpoints" \
             else f"{file.parent.name}/{file.stem}"
-        policies[name] = sb3_policy(model, name, normalizer=norm)
-        model_names.append(name)
+        runs.append((name, sb3_policy(model, name, normalizer=norm), marl,
+                     {"flat": True, **run.get("marl_kwargs", {})} if marl else {},
+                     {**run.get("env_kwargs", {}), **asked_kw}))
+    model_names = [r[0] for r in runs]
+    a.marl = a.marl or any(r[2] for r in runs)
     a.env = a.env or "vertex_env/Nematic-v0"
     ref_task = json.loads(refs_path.read_text()).get("task") if refs_path and refs_path.exists() \
         else None
     if ref_task is not None and ref_task != a.env:
         raise SystemExit(f"{refs_path} holds the references of {ref_task}, not of {a.env}: "
                          "give --references of the task")
-    if a.bank_seed is not None:
-        env_kwargs["bank_seed"] = a.bank_seed
+    bank = {} if a.bank_seed is None else {"bank_seed": a.bank_seed}
+    env_kwargs.update(bank)
     if a.marl:
         marl_kwargs = {"flat": True, **marl_kwargs}
     seeds = parse_seeds(a.seeds) if a.seeds else range(a.first_seed, a.first_seed + a.episodes)
@@ -466,12 +470,19 @@ def main(argv=None):
         # the references command the whole tissue: they run on the single-agent env, which
         # starts each seed from the same state with the same draws as the multi-agent one
         horizon = {k: marl_kwargs[k] for k in ("max_episode_steps",) if k in marl_kwargs}
-        results = compare(refs, a.env, {**env_kwargs, **horizon}, seeds, progress=print) + compare(
-            {k: v for k, v in policies.items() if k not in refs}, a.env, env_kwargs, seeds,
-            True, marl_kwargs, progress=print)
+        results = compare(refs, a.env, {**env_kwargs, **horizon}, seeds, progress=print)
+        results += compare({k: v for k, v in policies.items() if k not in refs}, a.env,
+                           env_kwargs, seeds, True, marl_kwargs, progress=print)
     else:
         results = compare(policies, a.env, env_kwargs, seeds, a.marl, marl_kwargs,
                           progress=print)
+    for name, policy, marl, run_marl_kwargs, run_kw in runs:
+        # each model on its own route (a single-agent and a multi-agent model in one command)
+        print(f"evaluating {name} on {len(seeds)} seeds")
+        if marl:  # the multi-agent env takes the layout from its own options
+            run_kw = {k: v for k, v in run_kw.items() if k not in run_marl_kwargs}
+        results.append(evaluate(policy, a.env, {**run_kw, **bank}, seeds, marl,
+                                run_marl_kwargs, name=name))
     print(markdown_table(results))
     others = [name for name in policies if name not in model_names] if model_names else []
     if others and len(results) > 1:

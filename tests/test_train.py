@@ -117,6 +117,18 @@ def test_ppo_multi_agent_v1(tmp_path):
                         {**kw, "flat": True}, range(5, 7))
     assert [e["return"] for e in results[0].episodes] == [e["return"] for e in alone.episodes]
 
+    # a single-agent and a multi-agent model in one command: each runs on its own route
+    train.main(["--env", "vertex_env/Nematic-v1", "--timesteps", "64", "--n-envs", "2",
+                "--hyperparams", json.dumps({"n_steps": 4}), "--out", str(tmp_path / "single"),
+                *V1_TINY, "--eval-episodes", "0"])
+    single = ev.main(["--model", str(tmp_path / "single" / "seed0"), "--seeds", "5-6",
+                      "--references", str(refs)])
+    both = ev.main(["--model", str(out / "seed0"), "--model", str(tmp_path / "single" / "seed0"),
+                    "--seeds", "5-6", "--references", str(refs)])
+    assert [r.policy for r in both] == [results[0].policy, "marl/seed0", single[1].policy]
+    for mixed, alone in ((both[1], results[1]), (both[2], single[1])):
+        assert [e["return"] for e in mixed.episodes] == [e["return"] for e in alone.episodes]
+
 
 def test_sac_defect_placement_v1(tmp_path):
     hyper = json.dumps({"learning_starts": 16, "batch_size": 16, "gradient_steps": 1,
