@@ -14,7 +14,9 @@ The training env of a -v1 task is one native vector env of ``n_envs`` replicas
 process, the only route for -v0 ids); every route is in ``VecMonitor`` and, with ``normalize``,
 ``VecNormalize`` (statistics saved beside every model). During training an ``EvalCallback``
 plays ``--val-episodes`` validation episodes every ``--eval-freq`` timesteps (start states
-from bank 1, the same episodes at every evaluation) and keeps the best model. At the end the
+from bank 1, the same episodes at every evaluation; in the multi-agent route
+``agents.training.HarnessValidation`` plays them through the evaluation harness, the start model
+included) and keeps the best model. At the end the
 best model (with its statistics) and the baselines are tested on ``--eval-episodes`` seeds from
 ``--eval-seed`` (start states from bank 2). Each seed writes ``--out/seed<k>`` (see
 ``agents.training``); with several seeds ``--out/seeds.md`` sums them up.
@@ -256,7 +258,12 @@ def train_one(a, seed, hyper, kw, out) -> dict:
                                     save_vecnormalize=True),
                  training.EpisodeLog(out / "episodes.csv")]
     eval_env = None
-    if a.eval_freq > 0 and a.val_episodes > 0:
+    if a.marl and a.eval_freq > 0 and a.val_episodes > 0:
+        callbacks.append(training.HarnessValidation(
+            a.env, training.with_bank(a.env, kw, training.VALIDATION_BANK),
+            range(a.val_seed, a.val_seed + a.val_episodes), max(1, a.eval_freq // n_slots), out,
+            marl=True, marl_kwargs=record["marl_kwargs"], verbose=a.verbose))
+    elif a.eval_freq > 0 and a.val_episodes > 0:
         val_kw = training.with_bank(a.env, kw, training.VALIDATION_BANK)
         n_val = max(1, min(a.val_episodes, 4))
         eval_env = training.make_vec_env(a.env, val_kw, n_val, a.val_seed, a.marl, marl_kwargs,

@@ -8,9 +8,10 @@ A run folder ``DIR/seed<k>`` (one per training seed) holds:
 ``run_config.json``         the command's arguments, the hyperparameters, the env options
 ``model.zip``               the final model
 ``vecnormalize.pkl``        its ``VecNormalize`` statistics (``agents.evaluation`` loads them)
-``best_model.zip``          the model best on the validation seeds (``EvalCallback``), with
+``best_model.zip``          the model best on the validation seeds (``ValidationCallback``;
+                            multi-agent: ``HarnessValidation``), with
 ``best_vecnormalize.pkl``   the statistics it was evaluated with
-``evaluations.npz``         the validation returns at every evaluation (``EvalCallback``'s log)
+``evaluations.npz``         the validation returns at every evaluation (``EvalCallback``'s format)
 ``checkpoints/``            ``{algo}_{steps}_steps.zip`` (and SAC's replay buffer, and the
                             ``VecNormalize`` statistics) every ``--checkpoint-freq`` timesteps
 ``tb/``                     TensorBoard logs (``tensorboard --logdir DIR``: every seed)
@@ -152,6 +153,56 @@ class ValidationCallback(EvalCallback):
         if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
             self.eval_env.seed(self.validation_seed)
         return super()._on_step()
+
+
+class HarnessValidation(BaseCallback):
+    """Validation through ``agents.evaluation`` (the harness that tests the models): every
+    ``eval_freq`` calls, and once before training (a resumed model is a candidate too), the
+    current policy plays the validation ``seeds`` deterministically with the training env's
+    current normalisation; the best mean task return is saved as ``best_model.zip`` with
+    ``best_vecnormalize.pkl``, every evaluation appended to ``evaluations.npz`` (the format of
+    ``EvalCallback``). Used for the multi-agent route, whose vectorised env counts agents, not
+    episodes, so ``EvalCallback`` would average agent returns over mixed episodes."""
+
+    def __init__(self, env_id, env_kwargs, seeds, eval_freq, out, marl=True, marl_kwargs=None,
+                 verbose=0):
+        super().__init__(verbose)
+        self.env_id, self.env_kwargs, self.seeds = env_id, dict(env_kwargs), list(seeds)
+        self.eval_freq, self.out = int(eval_freq), Path(out)
+        self.marl, self.marl_kwargs = marl, dict(marl_kwargs or {})
+        self.best = -math.inf
+        self.timesteps, self.results, self.lengths = [], [], []
+
+    def _validate(self):
+        from agents import evaluation as ev
+
+        norm = self.model.get_vec_normalize_env()  # normalize_obs reads, never updates
+        result = ev.evaluate(ev.sb3_policy(self.model, "validation", normalizer=norm),
+                             self.env_id, self.env_kwargs, self.seeds, self.marl,
+                             self.marl_kwargs)
+        returns = [e["return"] for e in result.episodes]
+        self.timesteps.append(self.num_timesteps)
+        self.results.append(returns)
+        self.lengths.append([e["steps"] for e in result.episodes])
+        np.savez(self.out / "evaluations.npz", timesteps=np.asarray(self.timesteps),
+                 results=np.asarray(self.results), ep_lengths=np.asarray(self.lengths))
+        mean = float(np.mean(returns))
+        if self.verbose:
+            print(f"validation at {self.num_timesteps}: {mean:.3f} (best {self.best:.3f})")
+        if mean > self.best:
+            self.best = mean
+            self.model.save(self.out / "best_model.zip")
+            if norm is not None:
+                norm.save(str(self.out / "best_vecnormalize.pkl"))
+
+    def _on_training_start(self):
+        self.out.mkdir(parents=True, exist_ok=True)
+        self._validate()
+
+    def _on_step(self) -> bool:
+        if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+            self._validate()
+        return True
 
 
 # ---------------------------------------------------------------------------- episode log

@@ -101,8 +101,22 @@ def test_ppo_multi_agent_v1(tmp_path):
     assert "ppo (marl)" in {r.policy for r in result["results"]}
     assert (out / "seed0" / "vecnormalize.pkl").exists()
 
-    # the task's references (whole-tissue policies) run beside it on the single-agent env
+    # validation through the harness: the start model, then every --eval-freq; the best kept
+    import numpy as np
+
     from agents import evaluation as ev
+
+    log = np.load(out / "seed0" / "evaluations.npz")
+    assert log["timesteps"][0] == 0 and len(log["timesteps"]) >= 2
+    assert log["results"].shape == (len(log["timesteps"]), 2)  # --val-episodes 2
+    best, norm, _ = ev.load_run(out / "seed0" / "best_model.zip")
+    again = ev.evaluate(ev.sb3_policy(best, normalizer=norm), "vertex_env/Nematic-v1",
+                        {"warmup": 5.0, "bank_size": 4, "control_interval": 0.5, "nx": 8,
+                         "ny": 8, "bank_seed": 1}, range(2000, 2002), True,
+                        json.loads((out / "seed0" / "run_config.json").read_text())["marl_kwargs"])
+    assert np.mean([e["return"] for e in again.episodes]) == log["results"].mean(axis=1).max()
+
+    # the task's references (whole-tissue policies) run beside it on the single-agent env
     from agents.baselines import EnvSpec
     from agents.controllers import OpenLoop, uniform
 
