@@ -84,6 +84,10 @@ def parse_args(argv=None):
     p.add_argument("--resume", default=None, metavar="PATH", help="checkpoint (.zip) to resume")
     p.add_argument("--device", default="cpu")
     p.add_argument("--torch-threads", type=int, default=1)
+    p.add_argument("--numba-threads", type=int, default=1,
+                   help="threads of the env's parallel kernels (numba); 1 by default: with "
+                        "more, numba's OpenMP workers spin at their barrier while torch trains, "
+                        "which made three runs sharing two cores six times slower")
     p.add_argument("--verbose", type=int, default=0)
     a = p.parse_args(argv)
     if a.dummy:
@@ -173,6 +177,9 @@ def train_one(a, seed, hyper, kw, out) -> dict:
     import torch
 
     torch.set_num_threads(max(1, a.torch_threads))
+    import numba
+
+    numba.set_num_threads(max(1, min(a.numba_threads, numba.config.NUMBA_NUM_THREADS)))
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 

@@ -75,6 +75,14 @@ def test_ppo_several_seeds_native_vec_env_then_evaluate_and_resume(tmp_path):
                         "--resume", str(ckpt), *V1_TINY[:-8], "--eval-episodes", "0",
                         "--eval-freq", "0"])
     assert again["timesteps"] == 384
+    twice = train.main(["--env", "vertex_env/Nematic-v1", "--seed", "0", "--timesteps", "384",
+                        "--n-envs", "4", "--hyperparams", hyper, "--out", str(tmp_path / "r2"),
+                        "--resume", str(ckpt), *V1_TINY[:-8], "--eval-episodes", "0",
+                        "--eval-freq", "0"])
+    import torch
+
+    first, second = (ev.load_sb3(r["model"]).policy.state_dict() for r in (again, twice))
+    assert all(torch.equal(first[k], second[k]) for k in first)  # a resumed run reproduces
 
     # a kept model continues with the statistics saved beside it; without them it refuses
     start = model.num_timesteps
