@@ -85,9 +85,8 @@ def parse_args(argv=None):
     p.add_argument("--device", default="cpu")
     p.add_argument("--torch-threads", type=int, default=1)
     p.add_argument("--numba-threads", type=int, default=1,
-                   help="threads of the env's parallel kernels (numba); 1 by default: with "
-                        "more, numba's OpenMP workers spin at their barrier while torch trains, "
-                        "which made three runs sharing two cores six times slower")
+                   help="threads of the env's parallel kernels (numba); see "
+                        "agents.training.set_threads")
     p.add_argument("--verbose", type=int, default=0)
     a = p.parse_args(argv)
     if a.dummy:
@@ -176,16 +175,13 @@ def train_one(a, seed, hyper, kw, out) -> dict:
     """One training seed into ``out``; returns its record (paths, timesteps, test results)."""
     import torch
 
-    torch.set_num_threads(max(1, a.torch_threads))
-    import numba
-
-    numba.set_num_threads(max(1, min(a.numba_threads, numba.config.NUMBA_NUM_THREADS)))
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
     from agents import evaluation as ev
     from agents import training
 
+    training.set_threads(a.torch_threads, a.numba_threads)
     cls = {"ppo": PPO, "sac": SAC}[a.algo]
     out.mkdir(parents=True, exist_ok=True)
     marl_kwargs = {"reward_mode": a.reward_mode}

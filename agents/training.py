@@ -99,6 +99,21 @@ def make_vec_env(env_id, env_kwargs, n_envs=1, seed=0, marl=False, marl_kwargs=N
     return venv  # each env is in Monitor already
 
 
+def set_threads(torch_threads=1, numba_threads=1):
+    """Thread counts of a training process. Numba's OpenMP pool sets the process's OpenMP thread
+    count to its own when it starts (measured: ``torch.get_num_threads()`` 1 -> 2 after the first
+    parallel kernel), which undid ``torch.set_num_threads``: torch then trained on more threads
+    than asked (other float sums, and three runs on two cores six times slower). So the pool is
+    started first, then both counts are set."""
+    import numba
+    import torch
+    from numba.np.ufunc import parallel
+
+    parallel._launch_threads()
+    numba.set_num_threads(max(1, min(int(numba_threads), numba.config.NUMBA_NUM_THREADS)))
+    torch.set_num_threads(max(1, int(torch_threads)))
+
+
 def normalized(venv, normalize, gamma, training=True):
     """``venv`` in ``VecNormalize`` (``normalize``: its keyword arguments, or None: as is)."""
     if normalize is None:

@@ -110,8 +110,6 @@ def test_ppo_multi_agent_v1(tmp_path):
     assert (out / "seed0" / "vecnormalize.pkl").exists()
 
     # validation through the harness: the start model, then every --eval-freq; the best kept
-    import numpy as np
-
     from agents import evaluation as ev
 
     log = np.load(out / "seed0" / "evaluations.npz")
@@ -170,3 +168,20 @@ def test_v0_id_on_gymnasium_envs(tmp_path):
                          str(tmp_path / "v0")])
     assert (tmp_path / "v0" / "seed0" / "best_model.zip").exists()
     assert result["timesteps"] >= 128
+
+
+def test_training_keeps_the_torch_thread_count(tmp_path):
+    """Numba's OpenMP pool, started by the env's parallel kernels, would reset torch's thread
+    count (agents.training.set_threads); a fresh process is needed to see it."""
+    import subprocess
+    from pathlib import Path
+
+    code = ("import json, sys, torch, train; train.main(sys.argv[1:]); "
+            "print('threads', torch.get_num_threads())")
+    args = ["--env", "vertex_env/Nematic-v1", "--timesteps", "64", "--n-envs", "2",
+            "--hyperparams", json.dumps({"n_steps": 4}), "--out", str(tmp_path / "t"), *V1_TINY,
+            "--eval-episodes", "0", "--eval-freq", "0", "--numba-threads", "2"]
+    run = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
+                         cwd=Path(__file__).parents[1], timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert run.stdout.strip().splitlines()[-1] == "threads 1"  # --torch-threads' default
