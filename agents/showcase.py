@@ -26,6 +26,14 @@ def learning_curves(run_dirs, path, title=None):
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
+    import json
+
+    missing = [str(d) for d in run_dirs if not (Path(d) / "evaluations.npz").exists()]
+    if missing or not run_dirs:
+        raise SystemExit(f"no validation log (evaluations.npz) in {', '.join(missing)}: "
+                         "trained with --eval-freq 0?")
+    marl = [json.loads(c.read_text()).get("marl", False) for c in
+            (Path(d) / "run_config.json" for d in run_dirs) if c.exists()]
     fig, ax = plt.subplots(figsize=(5.0, 3.4))
     curves = []
     for d in run_dirs:
@@ -39,7 +47,8 @@ def learning_curves(run_dirs, path, title=None):
         ax.plot(curves[0][0][:n], np.mean([r[:n] for _, r in curves], axis=0), "k-", lw=2,
                 label="mean over seeds")
     ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
-    ax.set_xlabel("environment steps (SB3 timesteps)")
+    ax.set_xlabel("agent steps (SB3 timesteps: environment steps x agents)" if any(marl)
+                  else "environment steps (SB3 timesteps)")
     ax.set_ylabel("mean validation return")
     if title:
         ax.set_title(title, fontsize=9)
@@ -191,7 +200,7 @@ def main(argv=None):
     k.add_argument("dest")
     a = p.parse_args(argv)
     if a.cmd == "curves":
-        dirs = sorted(d for d in Path(a.runs).glob("seed*") if (d / "evaluations.npz").exists())
+        dirs = sorted(Path(a.runs).glob("seed*"))
         print(learning_curves(dirs, a.out, Path(a.runs).name))
     elif a.cmd == "collect":
         print(collect(a.run, a.dest))
