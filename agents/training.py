@@ -104,12 +104,10 @@ def set_threads(torch_threads=1, numba_threads=1):
     count to its own when it starts (measured: ``torch.get_num_threads()`` 1 -> 2 after the first
     parallel kernel), which undid ``torch.set_num_threads``: torch then trained on more threads
     than asked (other float sums, and three runs on two cores six times slower). So the pool is
-    started first, then both counts are set."""
+    started first (``numba.set_num_threads`` starts it), then torch's count is set."""
     import numba
     import torch
-    from numba.np.ufunc import parallel
 
-    parallel._launch_threads()
     numba.set_num_threads(max(1, min(int(numba_threads), numba.config.NUMBA_NUM_THREADS)))
     torch.set_num_threads(max(1, int(torch_threads)))
 
