@@ -30,6 +30,9 @@ import time
 from pathlib import Path
 
 ALGOS = ("ppo", "sac")
+# what a resumed model may change (``--hyperparams``, ``--n-steps``, ``--batch-size``, ``--learning-rate``)
+RESUME_OVERRIDES = ("learning_rate", "n_steps", "batch_size", "n_epochs", "ent_coef", "clip_range",
+                    "gamma", "gae_lambda", "target_kl")
 
 
 def parse_args(argv=None):
@@ -224,7 +227,14 @@ def train_one(a, seed, hyper, kw, out) -> dict:
     n_slots = venv.num_envs
     t0 = time.perf_counter()
     if a.resume:
-        model = cls.load(a.resume, env=venv, device=a.device, tensorboard_log=str(out / "tb"))
+        custom = getattr(a, "resume_overrides", {})
+        model = cls.load(a.resume, env=venv, device=a.device, tensorboard_log=str(out / "tb"),
+                         custom_objects=custom)
+        if a.algo == "ppo" and (model.n_steps * model.n_envs) % model.batch_size:
+            raise SystemExit(f"--resume: n_steps x slots = {model.n_steps * model.n_envs} is not a "
+                             f"multiple of batch_size {model.batch_size}")
+        record["resume_overrides"] = _jsonable(custom)
+        (out / "run_config.json").write_text(json.dumps(record, indent=2, default=str))
         buffer = Path(a.resume).with_name(Path(a.resume).name.replace(
             f"{a.algo}_", f"{a.algo}_replay_buffer_").replace(".zip", ".pkl"))
         if a.algo == "sac" and buffer.exists():
@@ -365,6 +375,8 @@ def main(argv=None):
         overrides["policy_kwargs"] = {**overrides.get("policy_kwargs", {}),
                                       "net_arch": list(a.net_arch)}
     hyper = hp.load(a.algo, a.env, a.hyperparams_file, overrides)
+    # with --resume the saved model keeps its settings except those given on the command line
+    a.resume_overrides = {k: overrides[k] for k in RESUME_OVERRIDES if k in overrides}
     kw = env_options(a, hyper)
     out = Path(a.out)
     seeds = seeds_of(a)

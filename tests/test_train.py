@@ -91,6 +91,13 @@ def test_ppo_several_seeds_native_vec_env_then_evaluate_and_resume(tmp_path):
                        "--out", str(tmp_path / "c"), "--resume", str(path), *V1_TINY[:-8],
                        "--eval-episodes", "0", "--eval-freq", "0"])
     assert cont["timesteps"] == start + 128
+    # settings given on the command line replace the saved model's, the others stay
+    longer = train.main(["--env", "vertex_env/Nematic-v1", "--seed", "0", "--timesteps",
+                         str(start + 128), "--n-envs", "4", "--n-steps", "32", "--hyperparams",
+                         json.dumps({"n_epochs": 2}), "--out", str(tmp_path / "o"), "--resume",
+                         str(path), *V1_TINY[:-8], "--eval-episodes", "0", "--eval-freq", "0"])
+    resumed = ev.load_sb3(longer["model"])
+    assert (resumed.n_steps, resumed.n_epochs, resumed.batch_size) == (32, 2, model.batch_size)
     lone = tmp_path / "lone" / "best_model.zip"
     lone.parent.mkdir()
     lone.write_bytes(path.read_bytes())
