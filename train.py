@@ -5,6 +5,7 @@
     python train.py ... --hyperparams '{"learning_rate": 1e-4, "policy_kwargs": {"net_arch": [32]}}'
     python train.py ... --marl                            # PettingZoo route, parameter sharing
     python train.py ... --resume runs/nematic/seed0/checkpoints/ppo_40000_steps.zip
+    python train.py ... --resume DIR/model.zip --n-steps 512  # continue with other PPO settings
 
 Hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-baselines3-zoo format: one
 entry per task id; ``--hyperparams-file`` another file, ``--hyperparams`` JSON overrides).
