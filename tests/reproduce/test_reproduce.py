@@ -306,3 +306,27 @@ def test_cli_over_tls_with_client_certificates(tmp_path):
 
         with pytest.raises(TypeError, match="TLS"):
             Client(address, timeout="3s")  # no certificate: no connection
+
+
+def test_store_waits_for_another_processs_lock(tmp_path):
+    """A finished run's write was once lost because ``--estimate`` held the file: opening waits
+    for another process's HDF5 lock, and says so when it gives up."""
+    import subprocess
+    import sys
+    import time
+
+    path = tmp_path / "part.h5"
+    store.h5open(path, "a").close()
+    hold = subprocess.Popen([sys.executable, "-c", (
+        "import sys, time, h5py; f = h5py.File(sys.argv[1], 'a'); print('held', flush=True); "
+        "time.sleep(1.5); f.close()"), str(path)], stdout=subprocess.PIPE, text=True)
+    assert hold.stdout.readline().strip() == "held"
+    with pytest.raises(store.StoreError, match="locked by another process"):
+        store.h5open(path, "a", wait=0.2)
+    start = time.monotonic()
+    with store.h5open(path, "a") as f:  # waits for the holder to close, then opens
+        f.attrs["written"] = 1
+    assert time.monotonic() - start > 0.3
+    hold.wait(timeout=30)
+    with store.h5open(path) as f:
+        assert f.attrs["written"] == 1

@@ -90,11 +90,33 @@ def _check_format(f, path):
                          f"{FORMAT_VERSION}; rerun the part into a new folder")
 
 
-def open_run_set(path, run_set: RunSet | None = None, mode="a"):
-    """Open (creating with root attributes if new) the HDF5 file of a run set."""
+LOCK_WAIT_S = 120.0  # how long an open waits for another process's lock on the file
+
+
+def h5open(path, mode="r", wait=None):
+    """``h5py.File(path, mode)``, waiting while another process holds the file's HDF5 lock (a
+    ``reproduce --estimate`` or a figure drawn while the ensemble writes): the ensemble's write
+    of a finished run once failed on it and the run was lost. Gives up after ``wait`` seconds
+    (``LOCK_WAIT_S``) with an error that says so."""
     import h5py
 
-    f = h5py.File(path, mode)
+    wait = LOCK_WAIT_S if wait is None else float(wait)
+    start, pause = time.monotonic(), 0.05
+    while True:
+        try:
+            return h5py.File(path, mode)
+        except BlockingIOError as exc:
+            if time.monotonic() - start >= wait:
+                raise StoreError(f"{path}: locked by another process for {wait:.0f} s "
+                                 f"(another reproduce, or a reader)") from exc
+            time.sleep(pause)
+            pause = min(2 * pause, 2.0)
+
+
+def open_run_set(path, run_set: RunSet | None = None, mode="a"):
+    """Open (creating with root attributes if new) the HDF5 file of a run set."""
+
+    f = h5open(path, mode)
     try:
         _check_format(f, path)
     except StoreError:
@@ -156,12 +178,11 @@ def end_state_path(states_dir, name: str, steps: int) -> Path:
 
 def stored(path) -> dict:
     """{name: attrs} of every complete run in the file."""
-    import h5py
 
     if not os.path.exists(path):
         return {}
     out = {}
-    with h5py.File(path, "r") as f:
+    with h5open(path, "r") as f:
         _check_format(f, path)
         for name, g in f.get("runs", {}).items():
             if bool(g.attrs.get("complete", False)):
@@ -344,9 +365,8 @@ class RunData:
         self.profile_steps = sorted(int(k) for k in group["profiles"])
 
     def _read(self, kind, step):
-        import h5py
 
-        with h5py.File(self.path, "r") as f:
+        with h5open(self.path, "r") as f:
             g = f["runs"][self.name][kind][str(step)]
             out = {k: g[k][()] for k in g}
             out.update({k: g.attrs[k] for k in g.attrs})
@@ -361,10 +381,9 @@ class RunData:
 
 def read_runs(path, status=("complete", "failed")) -> list:
     """Every finished run of the file, in name order, as ``RunData``."""
-    import h5py
 
     out = []
-    with h5py.File(path, "r") as f:
+    with h5open(path, "r") as f:
         _check_format(f, path)
         if "format" not in f.attrs:
             raise StoreError(f"{path}: not a vertex_env reproduce file")
@@ -379,9 +398,8 @@ def read_runs(path, status=("complete", "failed")) -> list:
 
 
 def file_meta(path) -> dict:
-    import h5py
 
-    with h5py.File(path, "r") as f:
+    with h5open(path, "r") as f:
         _check_format(f, path)
         meta = json.loads(f.attrs.get("meta", "{}"))
         meta.update(kind=f.attrs.get("kind"), run_set=f.attrs.get("run_set"),
