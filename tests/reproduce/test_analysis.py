@@ -173,3 +173,32 @@ def test_msd_recorder_state_round_trip(active_states):
     sim.step(50)
     assert a.record(sim) == b.record(sim) and np.array_equal(a.unwrapped, b.unwrapped)
     assert np.array_equal(a.times, b.times) and np.array_equal(a.msd, b.msd)
+
+
+def _scan_run(zeta, t_end, t1_at, status="complete", seed=0):
+    time = np.linspace(0.0, t_end, 11)
+    t1 = np.where(time >= t1_at, t1_at, np.inf)
+    n = len(time)
+    records = {"time": time, "t1_first": t1, "side_fraction": np.tile(np.eye(10)[6], (n, 1)),
+               **{k: np.full(n, 0.5) for k in ("S", "mean_kappa", "order_kappa", "t1_count",
+                                                "n_plus1", "msd")}}
+    return SimpleNamespace(scene={"p0": 3.0, "zeta": zeta, "seed": seed}, records=records,
+                           attrs={"status": status})
+
+
+def test_zetac_scan_keeps_the_time_of_runs_that_did_not_stop(monkeypatch):
+    """A run stopped on an instability (far past the onset) does not cut the scan at its stop:
+    its first T1 counts at every later time, the maps leave it out after the stop, and a stopped
+    run without a T1 says nothing after its stop."""
+    runs = [_scan_run(0.0, 100.0, np.inf), _scan_run(-0.1, 100.0, 50.0),
+            _scan_run(-0.2, 20.0, 4.0, "failed")]
+    monkeypatch.setattr(analysis, "read_runs", lambda path: runs)
+    scan = analysis.zetac_scan("unused.h5", times=[10.0, 100.0])
+    assert scan["t"] == 100.0 and scan["stopped"][0, 2, 0]
+    assert np.isnan(scan["S"][0, 2]) and scan["S"][0, 1] == 0.5  # stopped: not in the maps
+    assert scan["zeta_c"][1, 0] == pytest.approx(-0.05)  # bracket (0, -0.1) at t = 100
+    assert scan["zeta_c"][0, 0] == pytest.approx(-0.15)  # at t = 10 only the stopped run had its T1
+    runs[2] = _scan_run(-0.2, 20.0, np.inf, "failed")  # stopped without a T1
+    scan = analysis.zetac_scan("unused.h5", times=[10.0, 100.0])
+    assert scan["zeta_c_status"][0, 0] == "below"  # before its stop: no T1 anywhere by t = 10
+    assert scan["zeta_c_status"][1, 0] == "missing" and scan["zeta_c_seeds"][1, 0] == 0

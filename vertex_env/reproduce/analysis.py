@@ -251,9 +251,14 @@ def zetac_scan(path, times=None) -> dict:
     p0 = np.array(sorted({round(r.scene["p0"], 6) for r in runs}))
     zeta = np.array(sorted({round(r.scene["zeta"], 6) for r in runs}, reverse=True))
     seeds = sorted({int(r.scene["seed"]) for r in runs})
-    t_end = min(float(r.records["time"][-1]) for r in runs)
+    # a run stopped on an instability ends early: the maps leave it out after its stop, and its
+    # first T1 (if it had one) counts at every later time; only a stopped run without a T1 says
+    # nothing after its stop. So the common time is that of the runs that did not stop.
+    ended = [float(r.records["time"][-1]) for r in runs if r.attrs.get("status") != "failed"]
+    t_end = min(ended) if ended else min(float(r.records["time"][-1]) for r in runs)
     times = onset_times(t_end) if times is None else sorted(float(t) for t in times)
     first = np.full((len(p0), len(zeta), len(seeds)), np.nan)  # time of the first T1
+    stop = np.full_like(first, np.inf)  # when a stopped run stopped
     keys = ("non_hex", "S", "mean_kappa", "order_kappa", "t1_count", "n_plus1", "msd")
     grids = {k: np.full((len(p0), len(zeta), len(seeds)), np.nan) for k in keys}
     for r in runs:
@@ -263,13 +268,19 @@ def zetac_scan(path, times=None) -> dict:
         t1 = np.asarray(r.records["t1_first"], float)
         done = np.isfinite(t1)
         first[i, j, s] = t1[done][0] if done.any() else np.inf
+        last = float(r.records["time"][-1])
+        if r.attrs.get("status") == "failed":
+            stop[i, j, s] = last
+        if last < t_end * (1 - 1e-9):
+            continue  # stopped before the maps' time: not in them
         k_end = int(np.argmin(np.abs(r.records["time"] - t_end)))
         for key in keys:
             if key == "non_hex":
                 grids[key][i, j, s] = 1.0 - r.records["side_fraction"][k_end][6]
             else:
                 grids[key][i, j, s] = float(r.records[key][k_end])
-    out = dict(p0=p0, zeta=zeta, seeds=seeds, t=t_end, times=np.array(times), first_t1=first)
+    out = dict(p0=p0, zeta=zeta, seeds=seeds, t=t_end, times=np.array(times), first_t1=first,
+               stopped=np.isfinite(stop))
     with quiet():
         for key, g in grids.items():
             out[key] = np.nanmean(g, axis=2)
@@ -279,8 +290,9 @@ def zetac_scan(path, times=None) -> dict:
     status = np.full(zc.shape, "", dtype=object)
     n_used = np.zeros(zc.shape, np.int64)
     for a, t in enumerate(times):
+        known = np.where(np.isinf(first) & (stop < t), np.nan, first)
         for i in range(len(p0)):
-            b = onset_bracket(zeta, first[i], t)
+            b = onset_bracket(zeta, known[i], t)
             zc[a, i], lo[a, i], hi[a, i] = b["zeta_c"], b["lo"], b["hi"]
             status[a, i], n_used[a, i] = b["status"], b["n"]
     out.update(zeta_c=zc, zeta_c_lo=lo, zeta_c_hi=hi, zeta_c_status=status, zeta_c_seeds=n_used)
