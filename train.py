@@ -177,8 +177,6 @@ def policy_context(policy, a, marl_kwargs) -> dict:
 
 def train_one(a, seed, hyper, kw, out) -> dict:
     """One training seed into ``out``; returns its record (paths, timesteps, test results)."""
-    import torch
-
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
@@ -207,7 +205,11 @@ def train_one(a, seed, hyper, kw, out) -> dict:
               "hyperparams": _jsonable({**hyper, "algo_kwargs": hyper["algo_kwargs"]}),
               "banks": {"train": training.TRAIN_BANK, "validation": training.VALIDATION_BANK,
                         "test": training.TEST_BANK} if training.is_v1(a.env) else None}
-    (out / "run_config.json").write_text(json.dumps(record, indent=2, default=str))
+
+    def save_record():  # run_config.json, rewritten as the record grows
+        (out / "run_config.json").write_text(json.dumps(record, indent=2, default=str))
+
+    save_record()
 
     train_kw = training.with_bank(a.env, kw, training.TRAIN_BANK)
     segment = "resume" + time.strftime("%Y%m%d-%H%M%S") if a.resume else "run"
@@ -235,7 +237,7 @@ def train_one(a, seed, hyper, kw, out) -> dict:
             raise SystemExit(f"--resume: n_steps x slots = {model.n_steps * model.n_envs} is not a "
                              f"multiple of batch_size {model.batch_size}")
         record["resume_overrides"] = _jsonable(custom)
-        (out / "run_config.json").write_text(json.dumps(record, indent=2, default=str))
+        save_record()
         buffer = Path(a.resume).with_name(Path(a.resume).name.replace(
             f"{a.algo}_", f"{a.algo}_replay_buffer_").replace(".zip", ".pkl"))
         if a.algo == "sac" and buffer.exists():
@@ -264,7 +266,7 @@ def train_one(a, seed, hyper, kw, out) -> dict:
             record["imitation"] = {"references": a.imitate, "episodes": a.imitate_episodes,
                                    **imitation.pretrain(model, obs, acts, seed=seed, changed=changed,
                                                        change_weight=a.imitate_change_weight)}
-            (out / "run_config.json").write_text(json.dumps(record, indent=2, default=str))
+            save_record()
             if a.verbose:
                 print("imitation:", record["imitation"])
     callbacks = [CheckpointCallback(max(1, a.checkpoint_freq // n_slots), str(out / "checkpoints"),

@@ -64,12 +64,13 @@ MEASURES = ("return", "final_S", "final_S_direction", "final_distance", "failed"
 # ---------------------------------------------------------------------------- envs
 def make_env(env_id, env_kwargs=None, marl=False, marl_kwargs=None):
     """The env a policy runs on: a Gymnasium env, or with ``marl`` the parallel env
-    (``vertex_env.envs.factory.make``)."""
+    (``vertex_env.envs.factory.make``; an option in both ``env_kwargs`` and ``marl_kwargs``,
+    such as a single-agent run's ``flat``, takes the multi-agent value)."""
     from vertex_env.envs import factory
 
     env_kwargs = dict(env_kwargs or {})
     if marl:
-        return factory.make(env_id, "marl", **env_kwargs, **(marl_kwargs or {}))
+        return factory.make(env_id, "marl", **{**env_kwargs, **(marl_kwargs or {})})
     return factory.make(env_id, "single", **env_kwargs)
 
 
@@ -479,8 +480,6 @@ def main(argv=None):
     for name, policy, marl, run_marl_kwargs, run_kw in runs:
         # each model on its own route (a single-agent and a multi-agent model in one command)
         print(f"evaluating {name} on {len(seeds)} seeds")
-        if marl:  # the multi-agent env takes the layout from its own options
-            run_kw = {k: v for k, v in run_kw.items() if k not in run_marl_kwargs}
         results.append(evaluate(policy, a.env, {**run_kw, **bank}, seeds, marl,
                                 run_marl_kwargs, name=name))
     print(markdown_table(results))

@@ -26,8 +26,6 @@ def learning_curves(run_dirs, path, title=None):
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    import json
-
     missing = [str(d) for d in run_dirs if not (Path(d) / "evaluations.npz").exists()]
     if missing or not run_dirs:
         raise SystemExit(f"no validation log (evaluations.npz) in {', '.join(missing)}: "

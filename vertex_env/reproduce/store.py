@@ -115,7 +115,6 @@ def h5open(path, mode="r", wait=None):
 
 def open_run_set(path, run_set: RunSet | None = None, mode="a"):
     """Open (creating with root attributes if new) the HDF5 file of a run set."""
-
     f = h5open(path, mode)
     try:
         _check_format(f, path)
@@ -178,7 +177,6 @@ def end_state_path(states_dir, name: str, steps: int) -> Path:
 
 def stored(path) -> dict:
     """{name: attrs} of every complete run in the file."""
-
     if not os.path.exists(path):
         return {}
     out = {}
@@ -365,7 +363,6 @@ class RunData:
         self.profile_steps = sorted(int(k) for k in group["profiles"])
 
     def _read(self, kind, step):
-
         with h5open(self.path, "r") as f:
             g = f["runs"][self.name][kind][str(step)]
             out = {k: g[k][()] for k in g}
@@ -381,7 +378,6 @@ class RunData:
 
 def read_runs(path, status=("complete", "failed")) -> list:
     """Every finished run of the file, in name order, as ``RunData``."""
-
     out = []
     with h5open(path, "r") as f:
         _check_format(f, path)
