@@ -202,3 +202,35 @@ def test_zetac_scan_keeps_the_time_of_runs_that_did_not_stop(monkeypatch):
     scan = analysis.zetac_scan("unused.h5", times=[10.0, 100.0])
     assert scan["zeta_c_status"][0, 0] == "below"  # before its stop: no T1 anywhere by t = 10
     assert scan["zeta_c_status"][1, 0] == "missing" and scan["zeta_c_seeds"][1, 0] == 0
+
+
+def _dyn_run(label, seed, t_end, msd_power, status="complete"):
+    t = np.logspace(-1, np.log10(t_end), 40)
+    n = len(t)
+    records = {"time": t, "step": np.rint(t * 100).astype(np.int64), "msd": t ** msd_power,
+               "S": np.full(n, 0.8), "mean_q": np.full(n, 4.0), "n_plus1": np.full(n, 2.0),
+               "n_vortex": np.full(n, 2), "n_aster": np.zeros(n, int),
+               "order_director": np.full(n, 0.2)}
+    return SimpleNamespace(label=label, records=records, attrs={"status": status},
+                           scene={"nx": 8, "ny": 8, "p0": 3.2, "zeta": -0.1, "seed": seed})
+
+
+def test_dynamics_claims_leave_out_runs_stopped_on_a_crossing(monkeypatch):
+    """End values and the arrest test come from the runs that reached the end time: a run that
+    stopped at t = 50 has its last records at t = 50 and its last decade at 5..50, and taking it
+    in would measure every set at t = 50 (the old code did)."""
+    from vertex_env.reproduce import claims
+
+    runs = [_dyn_run("A", 0, 1e4, 0.1), _dyn_run("A", 1, 1e4, 0.1),
+            _dyn_run("A", 2, 50.0, 1.9, "failed"),
+            *(_dyn_run(lab, s, 1e4, 0.1) for lab in "BC" for s in range(2))]
+    monkeypatch.setattr(claims, "read_runs", lambda path: runs)
+    rows = claims.dynamics_claims("unused.h5")
+    at = rows[1][2]
+    assert "t = 10000" in at and "A: 1 of 3 stopped on a crossing at t = 50" in at
+    arrest = rows[3][3]
+    assert "A: 0.1" in arrest and "t = 1000..10000, 2 runs" in arrest
+    assert rows[3][4] == "yes"  # slope 0.1 in every run that reached the end
+    runs[:2] = [_dyn_run("A", s, 50.0, 1.9, "failed") for s in range(2)]
+    rows = claims.dynamics_claims("unused.h5")
+    assert len(rows) == 1 and rows[0][4] == "n/a" and "every run stopped" in rows[0][3]

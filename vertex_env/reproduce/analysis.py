@@ -53,6 +53,13 @@ def series_matrix(runs, key):
     return steps, times, data
 
 
+def reached(runs) -> list:
+    """The runs that reached their end time (not stopped on an instability such as a
+    crossing): their last records are all of one time, so end values and last-decade slopes
+    compare."""
+    return [r for r in runs if r.attrs.get("status") != "failed"]
+
+
 def mean_series(runs, key):
     """(t, mean, half-width of the 95 % interval over runs, number of runs) of a record; a run
     that stopped early counts only where it has data."""

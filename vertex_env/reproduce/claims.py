@@ -218,17 +218,40 @@ def zetac_claims(path) -> list:
     return rows
 
 
+def _stopped(runs) -> list:
+    """Stop times of the runs that stopped on an instability (a crossing), sorted."""
+    return sorted(float(r.records["time"][-1]) for r in runs if r.attrs.get("status") == "failed")
+
+
 def dynamics_claims(path) -> list:
-    groups = by_label(read_runs(path))
-    labels = list(groups)
+    """The dynamics rows, over the runs of each set that reached their end time: a run stopped
+    on a crossing ends early, so its last record is of another time (and its last-decade MSD
+    slope of another decade); it is left out and counted in the 'measured at' column."""
+    every = by_label(read_runs(path))
+    groups = {lab: A.reached(runs) for lab, runs in every.items()}
+    labels = list(every)
+    if not all(groups.values()):  # a set none of whose runs reached the end says nothing
+        return [(f"{lab}: dynamics to the end time", REPRO, where(every[lab], per="a set"),
+                 f"every run stopped on a crossing (t = "
+                 f"{', '.join(f'{x:.0f}' for x in _stopped(every[lab]))})", "n/a",
+                 "at least one run reaching the end time") for lab in labels if not groups[lab]]
     rows = []
+
+    def left_out(labs) -> str:
+        parts = []
+        for lab in labs:
+            stops = _stopped(every[lab])
+            if stops:
+                parts.append(f"{lab}: {len(stops)} of {len(every[lab])} stopped on a crossing "
+                             f"at t = {', '.join(f'{x:.0f}' for x in stops)}")
+        return "" if not parts else " (left out: " + "; ".join(parts) + ")"
 
     def final(lab, key):
         return np.array([float(r.records[key][-1]) for r in groups[lab]])
 
     lab = labels[0]
     runs = groups[lab]
-    at = where(runs, per="a set")
+    at = where(runs, per="a set") + left_out([lab])
     t = runs[0].records["time"]
     marks = [x for x in (100.0, 1000.0, 1e4, t[-1]) if x <= t[-1]]
     n1 = {m: np.mean([A.value_at(r, "n_plus1", m) for r in runs]) for m in marks}
@@ -262,7 +285,7 @@ def dynamics_claims(path) -> list:
         return bool(np.isfinite(x["half"]) and x["mean"] + x["half"] < ARREST_SLOPE)
 
     t_end = min(float(r.records["time"][-1]) for lab in (a, b, c) for r in groups[lab])
-    at3 = where(groups[a], t_end, "a set")
+    at3 = where(groups[a], t_end, "a set") + left_out((a, b, c))
     rows.append((f"{_name(b, groups[b])}: cells barely move and defects persist", REPRO, at3,
                  f"MSD log-log slope over the last decade {slope_text(b)}; MSD at the end "
                  f"{_pm(*msd[b][:2])} (A: {_pm(*msd[a][:2])}, C: {_pm(*msd[c][:2])}); +1 defects "

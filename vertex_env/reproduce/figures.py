@@ -192,8 +192,8 @@ def fig2(path, out, labels=None):
         _band(axes[5], t, mean / cells, half / cells, colour)
         t, mean, half, _ = A.mean_series(runs, "t1_undone_fraction")
         _band(axes[6], t, mean, half, colour)
-        slopes = []
-        for r in runs:
+        slopes, ended = [], A.reached(runs)  # the arrest test: runs that reached the end
+        for r in ended:
             ts, sl = _local_slope(np.asarray(r.records["time"], float),
                                   np.asarray(r.records["msd"], float))
             slopes.append((ts, sl))
@@ -201,10 +201,11 @@ def fig2(path, out, labels=None):
             common = min(len(s[0]) for s in slopes)
             ts = slopes[0][0][:common]
             mean_sl = np.nanmean([s[1][:common] for s in slopes], axis=0)
-            arrest = A.arrest_test(runs)
+            arrest = A.arrest_test(ended)
             axes[7].plot(ts, mean_sl, color=colour, lw=1.3,
                          label=f"{label}: slope over t = {arrest['t_lo']:g}..{arrest['t_hi']:g}"
-                               f": {arrest['mean']:.2f} \u00b1 {arrest['half']:.2f}")
+                               f": {arrest['mean']:.2f} \u00b1 {arrest['half']:.2f} "
+                               f"({len(ended)} of {len(runs)} runs)")
     names = (("(a) nematic order S", "S"), ("(b) mean squared displacement", "MSD (A0)"),
              ("(c) mean shape index", "<q>"), ("(d) +1 defects", "number of +1 defects"),
              ("(e) global order (solid: \u03ba-weighted)", "|<\u03ba e^2i\u03c8>|, |<e^2i\u03c8>|"),
@@ -229,7 +230,8 @@ def fig2(path, out, labels=None):
     s = groups[labels[0]][0].scene
     window = groups[labels[0]][0].attrs.get("undo_window", "?")
     fig.suptitle(f"Fig. 2: {s['nx']}x{s['ny']} cells, mean over runs (band: 95 % interval over "
-                 f"runs); undo window {window} time units", fontsize=10)
+                 f"runs; a run stopped on a crossing counts until its stop, and (h) is over the "
+                 f"runs that reached the end); undo window {window} time units", fontsize=10)
     fig.subplots_adjust(left=0.05, right=0.99, bottom=0.1, top=0.92, wspace=0.3, hspace=0.38)
     _footer(fig, path)
     return _save(fig, out)
