@@ -20,6 +20,38 @@ import sys
 import numpy as np
 
 
+def _intersect(p, q, r, s) -> bool:
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    return (cross(p, q, r) * cross(p, q, s) < 0) and (cross(r, s, p) * cross(r, s, q) < 0)
+
+
+def describe(sim, cell) -> str:
+    """The pairs of edges of ``cell`` that cross: their positions along the boundary (gap: how
+    many edges apart), their lengths and those of the edges between them. Gap 2 with a short
+    edge between is a junction folded over its neighbour; a larger gap, a vertex that passed
+    through an edge of its own cell."""
+    from vertex_env.plotting import cell_polygons
+
+    verts, sides, _ = cell_polygons(sim)
+    n = int(sides[cell])
+    poly = verts[cell, :n]
+    length = np.hypot(*(np.roll(poly, -1, axis=0) - poly).T)
+    found = []
+    for i in range(n):
+        for j in range(i + 2, n):
+            if (i == 0 and j == n - 1) or not _intersect(poly[i], poly[(i + 1) % n], poly[j],
+                                                         poly[(j + 1) % n]):
+                continue
+            gap = min(j - i, n - (j - i))
+            between = (range(i + 1, j) if j - i <= n - (j - i)
+                       else [k % n for k in range(j + 1, i + n)])
+            found.append(f"{n}-sided, edges {i} and {j} cross (gap {gap}; lengths "
+                         f"{length[i]:.3f}, {length[j]:.3f}; between: "
+                         f"{', '.join(f'{length[k]:.3f}' for k in between)})")
+    return "; ".join(found) or "no crossing found by the script's own test"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("file")
@@ -58,7 +90,8 @@ def main(argv=None) -> int:
                 run.run(a.before + a.after)
                 what = f"no stop to t = {run.t:.2f}"
             except NumericalInstabilityError as exc:
-                what = f"stopped at t = {exc.time:.2f}: {exc.reason}, cells {list(exc.cells)}"
+                what = (f"stopped at t = {exc.time:.2f}, cells {list(exc.cells)}: "
+                        + "; ".join(describe(run, c) for c in exc.cells))
             print(f"  {integrator:6s} dt = {dt:g}: {what}", flush=True)
     return 0
 

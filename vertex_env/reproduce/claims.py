@@ -253,7 +253,9 @@ def dynamics_claims(path) -> list:
     runs = groups[lab]
     at = where(runs, per="a set") + left_out([lab])
     t = runs[0].records["time"]
-    marks = [x for x in (100.0, 1000.0, 1e4, t[-1]) if x <= t[-1]]
+    end = float(t[-1])  # a record time: 1e4 may read 10000.0000002
+    marks = [x for x in (100.0, 1000.0, 1e4) if x <= end * (1 + 1e-9)]
+    marks += [end] if end > 1e4 * (1 + 1e-6) else []
     n1 = {m: np.mean([A.value_at(r, "n_plus1", m) for r in runs]) for m in marks}
     nv = int(np.sum([np.sum(r.records["n_vortex"][r.records["time"] >= VORTEX_FROM_T])
                      for r in runs]))
