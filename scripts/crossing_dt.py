@@ -3,7 +3,7 @@ continue from that one state with smaller steps (and other integrators) and see 
 crossing still comes, and when.
 
     python scripts/crossing_dt.py /work/runs/paper/dynamics.h5 A_s4 [--before 20] [--after 20]
-        [--dts 0.01,0.001] [--integrators euler,heun]
+        [--dts 0.01,0.001] [--integrators euler,heun] [--policies raise,collapse]
 
 The run is replayed from t = 0 with its own scene to ``t_stop - before`` (the trajectory is the
 stored one: the core is deterministic), then each (integrator, dt) continues from a copy of that
@@ -60,6 +60,7 @@ def main(argv=None) -> int:
     ap.add_argument("--after", type=float, default=20.0)
     ap.add_argument("--dts", default="0.01,0.001")
     ap.add_argument("--integrators", default="euler")
+    ap.add_argument("--policies", default=None, help="crossing policies (default: the run's)")
     a = ap.parse_args(argv)
 
     import h5py
@@ -83,16 +84,17 @@ def main(argv=None) -> int:
     print(f"{a.run}: stored stop at t = {t_stop}; replayed to t = {sim.t:.2f} "
           f"({sim.t1_count} T1s)", flush=True)
     start = sim.copy()
-    for integrator in a.integrators.split(","):
-        for dt in (float(x) for x in a.dts.split(",")):
-            run = start.copy(scene.replace(dt=dt, integrator=integrator))
-            try:
-                run.run(a.before + a.after)
-                what = f"no stop to t = {run.t:.2f}"
-            except NumericalInstabilityError as exc:
-                what = (f"stopped at t = {exc.time:.2f}, cells {list(exc.cells)}: "
-                        + "; ".join(describe(run, c) for c in exc.cells))
-            print(f"  {integrator:6s} dt = {dt:g}: {what}", flush=True)
+    policies = a.policies.split(",") if a.policies else [scene.crossings]
+    for policy, integrator, dt in ((p, i, float(d)) for p in policies
+                                   for i in a.integrators.split(",") for d in a.dts.split(",")):
+        run = start.copy(scene.replace(dt=dt, integrator=integrator, crossings=policy))
+        try:
+            run.run(a.before + a.after)
+            what = f"no stop to t = {run.t:.2f}"
+        except NumericalInstabilityError as exc:
+            what = (f"stopped at t = {exc.time:.2f}, cells {list(exc.cells)}: "
+                    + "; ".join(describe(run, c) for c in exc.cells))
+        print(f"  {policy} {integrator:6s} dt = {dt:g}: {what}", flush=True)
     return 0
 
 
