@@ -90,6 +90,26 @@ def test_tiny_ensemble_writes_a_self_describing_hdf5(full_file, tiny):
                                                               for r in tiny.runs)
 
 
+def test_runs_are_handed_out_as_threads_free_up(client, tiny, tmp_path, monkeypatch):
+    """No more runs in flight than the cluster has threads (two here, four runs): handed all
+    at once, the scheduler once queued every run of a part on one of two workers."""
+    in_flight, peak = set(), [0]
+    submit = client.submit
+
+    def counting_submit(*args, **kwargs):
+        fut = submit(*args, **kwargs)
+        in_flight.intersection_update(f for f in in_flight if not f.done())
+        in_flight.add(fut)
+        peak[0] = max(peak[0], len(in_flight))
+        return fut
+
+    monkeypatch.setattr(client, "submit", counting_submit)
+    path = tmp_path / "dynamics.h5"
+    summary = run_ensemble(tiny, path, client, resume=False, progress=False)
+    assert sorted(summary["ran"]) == sorted(r.name for r in tiny.runs) and len(tiny.runs) == 4
+    assert peak[0] == 2
+
+
 def test_resume_skips_finished_runs_and_leaves_the_file_alone(full_file, client, tiny):
     before = _all_datasets(full_file)
     summary = run_ensemble(tiny, full_file, client, resume=True, progress=False)

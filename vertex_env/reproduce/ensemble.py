@@ -84,6 +84,11 @@ def ensemble_client(scheduler: str | None = None, n_workers: int | None = None,
         cluster.close()
 
 
+def slots(client) -> int:
+    """Threads of the cluster's workers now (the runs it can step at once)."""
+    return int(sum(w.get("nthreads", 1) for w in client.scheduler_info()["workers"].values()))
+
+
 def checkpoint_dir_for(path) -> Path:
     path = Path(path)
     return path.with_name(path.name + ".checkpoints")
@@ -133,13 +138,25 @@ def run_ensemble(run_set: RunSet, path, client, *, resume: bool = True, progress
     todo.sort(key=lambda s: -(s.cost - s.cells * from_step.get(s.name, 0)))
     futures = {}
     token = uuid.uuid4().hex[:8]  # a fresh key per submission: a re-run never meets old keys
-    for rank, spec in enumerate(todo):
+
+    def submit(rank):
+        spec = todo[rank]
         what, detail = todo_plan[spec.name]
         start = Path(detail).read_bytes() if what == "extend" else None
         fut = client.submit(run_one, spec.to_dict(), str(ckpt_dir), checkpoint_every, None,
                             start, key=f"{run_set.name}:{spec.name}:{token}", pure=False,
                             priority=len(todo) - rank)
         futures[fut] = spec
+        return fut
+
+    # As many runs in flight as the cluster has threads now, topped up as runs end (a cluster
+    # that grows gets more): handed every run at once, the scheduler gave all 17 runs left of
+    # a part to one of two workers (each key its own task group, so no queuing on the
+    # scheduler) and never moved them, which halved the throughput.
+    first = min(max(1, slots(client)), len(todo))
+    for rank in range(first):
+        submit(rank)
+    next_rank = first
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -153,8 +170,14 @@ def run_ensemble(run_set: RunSet, path, client, *, resume: bool = True, progress
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} "
                               "cell-steps [{elapsed}<{remaining}{postfix}]")
     try:
-        for n, fut in enumerate(as_completed(list(futures)), 1):
+        done = as_completed(list(futures))
+        for n, fut in enumerate(done, 1):
             spec = futures[fut]
+            running = next_rank - n
+            while next_rank < len(todo) and running < max(1, slots(client)):
+                done.add(submit(next_rank))
+                next_rank += 1
+                running += 1
             try:
                 result = fut.result()
                 write_run(path, run_set, result, states)
