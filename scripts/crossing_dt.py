@@ -3,12 +3,13 @@ continue from that one state with smaller steps (and other integrators) and see 
 crossing still comes, and when.
 
     python scripts/crossing_dt.py /work/runs/paper/dynamics.h5 A_s4 [--before 20] [--after 20]
-        [--dts 0.01,0.001] [--integrators euler,heun] [--policies raise,collapse]
+        [--dts 0.01,0.001] [--integrators euler,heun] [--policies raise,collapse] [--heal 400]
 
 The run is replayed from t = 0 with its own scene to ``t_stop - before`` (the trajectory is the
 stored one: the core is deterministic), then each (integrator, dt) continues from a copy of that
-state to ``t_stop + after``. Printed: where each stopped (or that it did not) and the largest
-vertex distance from the stored scene's own continuation at the stored stop time.
+state to ``t_stop + after``. Printed: where each stopped (or that it did not) and which edges of
+the stopped cell cross. ``--heal T`` continues the same state under ``crossings="allow"`` and
+says whether, and after how long, the crossing heals by itself.
 """
 from __future__ import annotations
 
@@ -52,6 +53,26 @@ def describe(sim, cell) -> str:
     return "; ".join(found) or "no crossing found by the script's own test"
 
 
+def heal(start, scene, horizon) -> None:
+    """Continue ``start`` under crossings='allow' for ``horizon`` time units, looking every
+    unit: how many looks find a crossed cell, which cells, how long each crossed stretch."""
+    from vertex_env.mesh.simplicity import crossing_cells
+
+    run = start.copy(scene.replace(crossings="allow"))
+    looks = []
+    for _ in range(int(horizon)):
+        run.run(1.0)
+        looks.append([int(c) for c in crossing_cells(run.geometry())])
+    bad = np.array([bool(x) for x in looks])
+    t = start.t + np.arange(1, len(looks) + 1)
+    stretches = [len(g) for g in "".join("x" if b else " " for b in bad).split()]
+    cells = sorted({c for x in looks for c in x})
+    print(f"  allow, looked every unit to t = {t[-1]:.0f}: crossed at {int(bad.sum())} of "
+          f"{len(bad)} looks" + (f" (t = {t[bad][0]:.0f} to {t[bad][-1]:.0f}; cells {cells}; "
+                                 f"crossed stretches {stretches} time units)" if bad.any() else
+                                 ""), flush=True)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("file")
@@ -61,6 +82,9 @@ def main(argv=None) -> int:
     ap.add_argument("--dts", default="0.01,0.001")
     ap.add_argument("--integrators", default="euler")
     ap.add_argument("--policies", default=None, help="crossing policies (default: the run's)")
+    ap.add_argument("--heal", type=float, default=0.0, metavar="T",
+                    help="also continue T time units under crossings='allow', looking every "
+                         "unit of time: does the crossing heal by itself?")
     a = ap.parse_args(argv)
 
     import h5py
@@ -95,6 +119,8 @@ def main(argv=None) -> int:
             what = (f"stopped at t = {exc.time:.2f}, cells {list(exc.cells)}: "
                     + "; ".join(describe(run, c) for c in exc.cells))
         print(f"  {policy} {integrator:6s} dt = {dt:g}: {what}", flush=True)
+    if a.heal > 0:
+        heal(start, scene, a.heal)
     return 0
 
 
