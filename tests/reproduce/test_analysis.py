@@ -228,6 +228,7 @@ def test_dynamics_claims_leave_out_runs_stopped_on_a_crossing(monkeypatch):
     rows = claims.dynamics_claims("unused.h5")
     at = rows[1][2]
     assert "t = 10000" in at and "A: 1 of 3 stopped on a crossing at t = 50" in at
+    assert "A 2 of 3, B 2 of 2, C 2 of 2" in at
     arrest = rows[3][3]
     assert "A: 0.1" in arrest and "t = 1000..10000, 2 runs" in arrest
     assert rows[3][4] == "yes"  # slope 0.1 in every run that reached the end

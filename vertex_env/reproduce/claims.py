@@ -287,7 +287,10 @@ def dynamics_claims(path) -> list:
         return bool(np.isfinite(x["half"]) and x["mean"] + x["half"] < ARREST_SLOPE)
 
     t_end = min(float(r.records["time"][-1]) for lab in (a, b, c) for r in groups[lab])
-    at3 = where(groups[a], t_end, "a set") + left_out((a, b, c))
+    s0 = groups[a][0].scene
+    at3 = (f"{s0['nx']}x{s0['ny']}, runs that reached the end: "
+           + ", ".join(f"{lab} {len(groups[lab])} of {len(every[lab])}" for lab in (a, b, c))
+           + f"; t = {t_end:g}" + left_out((a, b, c)))
     rows.append((f"{_name(b, groups[b])}: cells barely move and defects persist", REPRO, at3,
                  f"MSD log-log slope over the last decade {slope_text(b)}; MSD at the end "
                  f"{_pm(*msd[b][:2])} (A: {_pm(*msd[a][:2])}, C: {_pm(*msd[c][:2])}); +1 defects "
