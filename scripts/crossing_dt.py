@@ -14,8 +14,6 @@ says whether, and after how long, the crossing heals by itself.
 from __future__ import annotations
 
 import argparse
-import json
-import re
 import sys
 
 import numpy as np
@@ -87,25 +85,23 @@ def main(argv=None) -> int:
                          "unit of time: does the crossing heal by itself?")
     a = ap.parse_args(argv)
 
-    import h5py
-
-    from vertex_env import Scene, Simulation
+    from vertex_env import Simulation
+    from vertex_env.reproduce import analysis, store
     from vertex_env.simulation import NumericalInstabilityError
 
-    with h5py.File(a.file, "r", locking=False) as f:
-        attrs = dict(f["runs"][a.run].attrs)
-    fields = json.loads(attrs["scene"])
-    error = str(attrs.get("error", ""))
-    found = re.search(r"\(t = ([0-9.]+)\)", error)
-    if not found:
-        print(f"{a.run} did not stop on an instability: {error!r}")
+    runs = {r.name: r for r in store.read_runs(a.file)}
+    if a.run not in runs:
+        print(f"{a.file} has no finished run {a.run!r}")
         return 1
-    t_stop = float(found.group(1))
-    fields["effects"] = tuple(fields["effects"])
-    scene = Scene(**fields)
+    stops = analysis.stop_times([runs[a.run]])
+    if not stops:
+        print(f"{a.run} did not stop on an instability")
+        return 1
+    t_stop = stops[0]
+    scene = runs[a.run].spec.scene_obj  # the run's own scene, as the ensemble built it
     sim = Simulation(scene)
     sim.run(t_stop - a.before)
-    print(f"{a.run}: stored stop at t = {t_stop}; replayed to t = {sim.t:.2f} "
+    print(f"{a.run}: stored stop at t = {t_stop:g}; replayed to t = {sim.t:.2f} "
           f"({sim.t1_count} T1s)", flush=True)
     start = sim.copy()
     policies = a.policies.split(",") if a.policies else [scene.crossings]

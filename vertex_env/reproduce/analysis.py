@@ -60,6 +60,11 @@ def reached(runs) -> list:
     return [r for r in runs if r.attrs.get("status") != "failed"]
 
 
+def stop_times(runs) -> list:
+    """When the runs that stopped on an instability stopped (their last record), sorted."""
+    return sorted(float(r.records["time"][-1]) for r in runs if r.attrs.get("status") == "failed")
+
+
 def mean_series(runs, key):
     """(t, mean, half-width of the 95 % interval over runs, number of runs) of a record; a run
     that stopped early counts only where it has data."""
@@ -261,7 +266,7 @@ def zetac_scan(path, times=None) -> dict:
     # a run stopped on an instability ends early: the maps leave it out after its stop, and its
     # first T1 (if it had one) counts at every later time; only a stopped run without a T1 says
     # nothing after its stop. So the common time is that of the runs that did not stop.
-    ended = [float(r.records["time"][-1]) for r in runs if r.attrs.get("status") != "failed"]
+    ended = [float(r.records["time"][-1]) for r in reached(runs)]
     t_end = min(ended) if ended else min(float(r.records["time"][-1]) for r in runs)
     times = onset_times(t_end) if times is None else sorted(float(t) for t in times)
     first = np.full((len(p0), len(zeta), len(seeds)), np.nan)  # time of the first T1

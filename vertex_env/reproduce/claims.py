@@ -218,9 +218,8 @@ def zetac_claims(path) -> list:
     return rows
 
 
-def _stopped(runs) -> list:
-    """Stop times of the runs that stopped on an instability (a crossing), sorted."""
-    return sorted(float(r.records["time"][-1]) for r in runs if r.attrs.get("status") == "failed")
+def _times(xs) -> str:
+    return ", ".join(f"{x:.0f}" for x in xs)
 
 
 def dynamics_claims(path) -> list:
@@ -232,18 +231,18 @@ def dynamics_claims(path) -> list:
     labels = list(every)
     if not all(groups.values()):  # a set none of whose runs reached the end says nothing
         return [(f"{lab}: dynamics to the end time", REPRO, where(every[lab], per="a set"),
-                 f"every run stopped on a crossing (t = "
-                 f"{', '.join(f'{x:.0f}' for x in _stopped(every[lab]))})", "n/a",
+                 f"every run stopped on a crossing (t = {_times(A.stop_times(every[lab]))})",
+                 "n/a",
                  "at least one run reaching the end time") for lab in labels if not groups[lab]]
     rows = []
 
     def left_out(labs) -> str:
         parts = []
         for lab in labs:
-            stops = _stopped(every[lab])
+            stops = A.stop_times(every[lab])
             if stops:
                 parts.append(f"{lab}: {len(stops)} of {len(every[lab])} stopped on a crossing "
-                             f"at t = {', '.join(f'{x:.0f}' for x in stops)}")
+                             f"at t = {_times(stops)}")
         return "" if not parts else " (left out: " + "; ".join(parts) + ")"
 
     def final(lab, key):

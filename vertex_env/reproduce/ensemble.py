@@ -173,11 +173,11 @@ def run_ensemble(run_set: RunSet, path, client, *, resume: bool = True, progress
         done = as_completed(list(futures))
         for n, fut in enumerate(done, 1):
             spec = futures[fut]
-            running = next_rank - n
-            while next_rank < len(todo) and running < max(1, slots(client)):
+            free = max(1, slots(client)) - (next_rank - n)  # threads with no run now
+            while free > 0 and next_rank < len(todo):
                 done.add(submit(next_rank))
                 next_rank += 1
-                running += 1
+                free -= 1
             try:
                 result = fut.result()
                 write_run(path, run_set, result, states)

@@ -394,7 +394,6 @@ def read_runs(path, status=("complete", "failed")) -> list:
 
 
 def file_meta(path) -> dict:
-
     with h5open(path, "r") as f:
         _check_format(f, path)
         meta = json.loads(f.attrs.get("meta", "{}"))
