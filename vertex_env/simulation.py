@@ -426,6 +426,18 @@ class Simulation:
                 "shape_tension": int(c[CALL_SHAPE_TENSION]), "t1": int(c[CALL_T1_SCAN]),
                 "directors": int(c[CALL_DIRECTORS])}
 
+    def crossing_cells(self) -> np.ndarray:
+        """Indices of the cells whose boundaries cross themselves now (``mesh.simplicity``):
+        empty for a tiling. A run under ``crossings="allow"`` (or continued past a
+        ``CROSSING`` stop) may hold some."""
+        from .mesh.check import TopologyError
+        from .mesh.simplicity import crossing_cells
+
+        status = self._geometry(with_shape=False)
+        if status != P.OK:
+            raise TopologyError(self._status_message(status, "geometry"))
+        return crossing_cells(self._geom)
+
     def check(self, simple: bool = True) -> None:
         """Raise ``mesh.TopologyError`` on any broken invariant of the current state: the
         half-edge structure (``mesh.check``), positive areas that add up to the box, and (with

@@ -350,3 +350,30 @@ def test_store_waits_for_another_processs_lock(tmp_path):
     hold.wait(timeout=30)
     with store.h5open(path) as f:
         assert f.attrs["written"] == 1
+
+
+def test_a_run_stopped_on_a_crossing_is_carried_on_by_a_grace(client, tmp_path):
+    """8x8, p0 = 3.2, zeta = -0.8, seed 1 crosses at t = 20 for one time unit: without a grace it
+    is stored stopped there; the same spec with a grace continues it from its stop state (a run
+    that never crossed is taken as it is), and gives the records of a run under the grace
+    straight from t = 0."""
+    def run_set(grace):
+        runs = tuple(spec.make_run(label, 1, nx=8, ny=8, p0=3.2, zeta=zeta, t_end=30.0,
+                                   per_decade=6, crossing_grace=grace)
+                     for label, zeta in (("X", -0.8), ("Y", -0.5)))  # Y never crosses
+        return spec.RunSet("dynamics", "dynamics", runs)
+
+    path, straight = tmp_path / "carried.h5", tmp_path / "straight.h5"
+    first = run_ensemble(run_set(0.0), path, client, resume=False, progress=False)
+    assert first["failed"] == ["X_s1"]
+    then = run_ensemble(run_set(5.0), path, client, resume=True, progress=False)
+    assert then["extended"] == ["X_s1"] and then["skipped"] == ["Y_s1"]
+    run_ensemble(run_set(5.0), straight, client, resume=False, progress=False)
+    with h5py.File(path, "r") as f, h5py.File(straight, "r") as g:
+        a, b = f["runs/X_s1"], g["runs/X_s1"]
+        assert a.attrs["status"] == b.attrs["status"] == "complete"
+        assert json.loads(a.attrs["crossed_stretches"]) == json.loads(b.attrs["crossed_stretches"])
+        assert [round(x) for x, _ in json.loads(a.attrs["crossed_stretches"])] == [20]
+        for key in b["records"]:
+            assert np.array_equal(a["records"][key][()], b["records"][key][()],
+                                  equal_nan=True), key

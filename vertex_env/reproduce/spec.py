@@ -91,6 +91,12 @@ class RunSpec:
         profile_dr: bin width of the profiles (the paper's 0.2).
         undo_window: a T1 counts as undone when a later T1 within this time restores the
             contact it removed (``observables.undone_fraction``).
+        crossing_grace: how long (time) a cell crossing itself may persist, seen at every
+            look (``track_steps``), before the run stops on it; 0 (default): the first crossing
+            seen stops the run. The crossed stretches are recorded (``record.Crossings``).
+            Until its first crossing a run is the same trajectory whatever its grace, so a
+            spec with a grace continues a stored run of the same spec without one
+            (``base_identity``).
     """
 
     name: str
@@ -104,6 +110,7 @@ class RunSpec:
     track_steps: int = 100
     profile_dr: float = 0.2
     undo_window: float = 0.1
+    crossing_grace: float = 0.0
 
     def __post_init__(self):
         for key in ("snapshot_steps", "profile_steps"):
@@ -123,6 +130,9 @@ class RunSpec:
                 "the MSD at other steps than a run straight through")
         if not self.profile_dr > 0 or not self.undo_window > 0:
             raise ValueError("profile_dr and undo_window must be > 0")
+        if not (math.isfinite(self.crossing_grace) and self.crossing_grace >= 0):
+            raise ValueError(f"{self.name}: crossing_grace must be a finite time >= 0, got "
+                             f"{self.crossing_grace}")
 
     @property
     def scene_obj(self) -> Scene:
@@ -176,9 +186,13 @@ class RunSpec:
                 + (0.0 if start else BUILD_S_PER_CELL * self.cells))
 
     def to_dict(self) -> dict:
+        """The spec as JSON-able values; ``crossing_grace`` only when set, so specs written
+        before it existed keep their digests and identities."""
         d = dataclasses.asdict(self)
         for key in ("snapshot_steps", "profile_steps"):
             d[key] = list(d[key])
+        if not d["crossing_grace"]:
+            d.pop("crossing_grace")
         return d
 
     def to_json(self) -> str:
@@ -196,6 +210,13 @@ class RunSpec:
         d = self.to_dict()
         d.pop("t_end")
         return hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()
+
+    @property
+    def base_identity(self) -> str:
+        """The identity of this spec without its crossing grace: the stored runs whose
+        trajectory this one continues (a run without a grace stops at its first crossing,
+        the point up to which both are the same)."""
+        return dataclasses.replace(self, crossing_grace=0.0).identity
 
     def with_t_end(self, t_end: float) -> "RunSpec":
         return dataclasses.replace(self, t_end=float(t_end))
@@ -235,7 +256,8 @@ class RunSet:
 
 
 def make_run(label, seed, *, nx, ny, p0, zeta, t_end, dt=0.01, per_decade=12,
-             snapshot_times=(), profile_times=(), name=None, **scene_fields) -> RunSpec:
+             snapshot_times=(), profile_times=(), name=None, crossing_grace=0.0,
+             **scene_fields) -> RunSpec:
     """A ``RunSpec`` from physical parameters; records log-spaced from t = 0.1. Runs collapse
     folds at any length (``Scene(crossings="collapse")``): under the default policy the paper's
     scene at 64x64 stopped on a fold before t = 1000 in 12 of 13 runs."""
@@ -247,7 +269,7 @@ def make_run(label, seed, *, nx, ny, p0, zeta, t_end, dt=0.01, per_decade=12,
                    record_first=max(1, scene.steps_in(0.1)) if dt <= 0.1 else 1,
                    snapshot_steps=tuple(scene.steps_in(t) for t in snapshot_times),
                    profile_steps=tuple(scene.steps_in(t) for t in profile_times),
-                   track_steps=track)
+                   track_steps=track, crossing_grace=float(crossing_grace))
 
 
 def parse_sets(text: str) -> list:
@@ -273,6 +295,7 @@ class Part:
 
     ``points``: (label, p0, zeta) for every parameter point; ``None`` for the dynamics and
     snapshot parts, which take the Fig. 2 sets (or ``--sets``; snapshots the first set only).
+    ``crossing_grace``: ``RunSpec.crossing_grace`` of its runs.
     """
 
     name: str
@@ -284,6 +307,7 @@ class Part:
     profile_times: tuple = ()
     per_decade: int = 12
     figures: str = ""
+    crossing_grace: float = 0.0
 
 
 def _grid(p0s, zetas):
@@ -305,6 +329,11 @@ def _setc(p0s, zeta=-0.1):
 
 _PROFILE_POINT = (("P", 3.2, -0.18),)
 
+#: How long the paper preset's long runs (dynamics, profiles) tolerate a cell crossing itself
+#: (``RunSpec.crossing_grace``): set A's folds, which no rule undoes, heal by themselves within
+#: 2-8 time units (docs/model.md); 20 was fixed before any run continued under it.
+PAPER_GRACE = 20.0
+
 PRESETS = {
     # the paper's sizes, run counts and times; resumable, each part alone with --only
     "paper": dict(
@@ -314,13 +343,14 @@ PRESETS = {
              "(3 runs a point, t = 3e3), 32x32 Fig. 2 (3 sets x 10 runs, t = 4e4)",
         parts=dict(
             profiles=Part("profiles", 64, 20, 1000.0, _PROFILE_POINT, profile_times=(1000.0,),
-                          per_decade=6, figures="Figs. 4, 5b"),
+                          per_decade=6, figures="Figs. 4, 5b", crossing_grace=PAPER_GRACE),
             snapshots=Part("snapshots", 32, 1, 1.0e4, None, snapshot_times=(1.0e3, 1.0e4),
                            figures="Figs. 1b, 1c, 3"),
             setc=Part("setc", 32, 3, 1.0e4, _setc(SETC_P0), figures="set-C scan"),
             zetac=Part("zetac", 32, 3, 3000.0, _grid(ZETAC_P0, ZETAC_ZETA), per_decade=6,
                        figures="phase diagram, zeta_c(p0)"),
-            dynamics=Part("dynamics", 32, 10, 4.0e4, None, figures="Figs. 1c, 2"),
+            dynamics=Part("dynamics", 32, 10, 4.0e4, None, figures="Figs. 1c, 2",
+                          crossing_grace=PAPER_GRACE),
         )),
     # minutes on two cores: the same parts, smaller and shorter
     "quick": dict(
@@ -372,12 +402,14 @@ def part_set(preset: str, part: str, sets=FIG2_SETS, t_end: float | None = None)
             runs.append(make_run(label, seed, nx=p.size, ny=p.size, p0=p0, zeta=zeta,
                                  t_end=t_end, per_decade=p.per_decade,
                                  snapshot_times=p.snapshot_times,
-                                 profile_times=p.profile_times))
+                                 profile_times=p.profile_times,
+                                 crossing_grace=p.crossing_grace))
     point_text = ", ".join(f"{lab}: p0={a:g}, zeta={b:g}" for lab, a, b in points[:6])
     if len(points) > 6:
         point_text += f", ... ({len(points)} points)"
     desc = (f"{p.figures} ({part}): {len(points)} parameter point(s) ({point_text}) x "
-            f"{p.seeds} seed(s), {p.size}x{p.size} cells, t = 0..{t_end:g}")
+            f"{p.seeds} seed(s), {p.size}x{p.size} cells, t = 0..{t_end:g}"
+            + (f", crossings tolerated for {p.crossing_grace:g}" if p.crossing_grace else ""))
     meta = dict(preset=preset, part=part, points=[list(x) for x in points], size=p.size,
                 seeds=p.seeds, t_end=t_end, figures=p.figures,
                 snapshot_times=list(p.snapshot_times), profile_times=list(p.profile_times))

@@ -9,7 +9,9 @@ also stored in the root attribute ``README``)::
                               (JSON), label, seed, p0, zeta, nx, ny, t_end, extended_from (JSON
                               list of earlier end times), undo_window, status ("complete" |
                               "failed"), error, complete (bool, written last), wall_s, cpu_s,
-                              steps, steps_per_s, resumed_from, host
+                              steps, steps_per_s, resumed_from, host; with a crossing
+                              grace also crossing_grace, crossed_stretches (JSON list of
+                              [start, length]) and crossed_time (their total)
     /runs/<name>/records/     time series at log-spaced times (plus t = 0), one row per record
                               (``record.RECORDS``)
     /runs/<name>/snapshots/<step>/   the whole tissue at a few times (attrs time, box)
@@ -196,17 +198,26 @@ def plan(path, specs, states_dir=None) -> dict:
     "extend": stored with the same identity, shorter; detail = the end-state path to continue
     from. "new": not stored, stored as another run, or its end state is missing (detail says
     which); the run is done from t = 0 (the same trajectory).
+
+    A spec with a crossing grace takes a stored run of its ``base_identity`` (the same spec
+    without the grace) as its own, since both are one trajectory up to the first crossing: such
+    a run that stopped on a crossing is extended from its stop; one that never crossed is
+    done or extended as usual.
     """
     have = stored(path)
     states_dir = Path(states_dir) if states_dir else states_dir_for(path)
     out = {}
     for spec in specs:
         a = have.get(spec.name)
+        base = a is not None and a.get("identity") == spec.base_identity != spec.identity
+        stopped = a is not None and a.get("status") == "failed"
+        if base and stopped and stopped_on_crossing(a):
+            stopped = False  # the grace carries it on
         if a is None:
             out[spec.name] = ("new", "not stored")
-        elif a.get("identity") != spec.identity:
+        elif a.get("identity") != spec.identity and not base:
             out[spec.name] = ("new", "stored as another run (other spec)")
-        elif a.get("status") == "failed" or int(a["steps"]) >= spec.n_steps:
+        elif stopped or int(a["steps"]) >= spec.n_steps:
             out[spec.name] = ("done", f"stored to t = {float(a['t_end']):g}")
         else:
             state = end_state_path(states_dir, spec.name, int(a["steps"]))
@@ -216,6 +227,13 @@ def plan(path, specs, states_dir=None) -> dict:
                 out[spec.name] = ("new", f"stored to t = {float(a['t_end']):g} but its end "
                                          f"state {state} is missing: redone from t = 0")
     return out
+
+
+def stopped_on_crossing(attrs) -> bool:
+    """Whether a stored run (its attributes) stopped on a cell crossing itself."""
+    from ..parameters import CROSSING, STATUS_TEXT
+
+    return attrs.get("status") == "failed" and STATUS_TEXT[CROSSING] in str(attrs.get("error", ""))
 
 
 def _derive(records: dict) -> dict:
@@ -309,7 +327,8 @@ def write_run(path, run_set: RunSet, result: dict, states_dir=None) -> None:
         old = runs.get(spec.name)
         extending = result["start_step"] > 0
         if extending:
-            if old is None or old.attrs.get("identity") != spec.identity \
+            if old is None or old.attrs.get("identity") not in (spec.identity,
+                                                                 spec.base_identity) \
                     or int(old.attrs["steps"]) != result["start_step"]:
                 raise StoreError(f"{path}: {spec.name} continues a run stored to step "
                                  f"{result['start_step']}, which the file does not hold")
@@ -326,6 +345,11 @@ def write_run(path, run_set: RunSet, result: dict, states_dir=None) -> None:
             cpu_s=float(result["cpu_s"]) + float(before.get("cpu_s", 0.0)),
             steps=int(result["steps"]), steps_per_s=float(result["steps_per_s"]),
             resumed_from=int(result["resumed_from"]), host=str(result.get("host", "")))
+        crossed = result.get("crossings") or {"since": None, "stretches": []}
+        if spec.crossing_grace:
+            attrs.update(crossing_grace=float(spec.crossing_grace),
+                         crossed_stretches=json.dumps(crossed["stretches"]),
+                         crossed_time=float(sum(b for _, b in crossed["stretches"])))
         if extending:
             pending = f.require_group("pending")
             if spec.name in pending:
