@@ -237,6 +237,11 @@ def train_one(a, seed, hyper, kw, out) -> dict:
             raise SystemExit(f"--resume: n_steps x slots = {model.n_steps * model.n_envs} is not a "
                              f"multiple of batch_size {model.batch_size}")
         record["resume_overrides"] = _jsonable(custom)
+        # the loaded model keeps its saved settings where nothing overrides them, so the
+        # YAML's values in "hyperparams" need not be what trains: record what does
+        record["trained_with"] = _jsonable({k: getattr(model, k) for k in RESUME_OVERRIDES
+                                            if isinstance(getattr(model, k, None),
+                                                          (int, float))})
         save_record()
         buffer = Path(a.resume).with_name(Path(a.resume).name.replace(
             f"{a.algo}_", f"{a.algo}_replay_buffer_").replace(".zip", ".pkl"))

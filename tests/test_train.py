@@ -98,6 +98,9 @@ def test_ppo_several_seeds_native_vec_env_then_evaluate_and_resume(tmp_path):
                          str(path), *V1_TINY[:-8], "--eval-episodes", "0", "--eval-freq", "0"])
     resumed = ev.load_sb3(longer["model"])
     assert (resumed.n_steps, resumed.n_epochs, resumed.batch_size) == (32, 2, model.batch_size)
+    used = json.loads((tmp_path / "o" / "seed0" / "run_config.json").read_text())["trained_with"]
+    assert (used["n_steps"], used["n_epochs"], used["learning_rate"]) == (32, 2,
+                                                                         model.learning_rate)
     lone = tmp_path / "lone" / "best_model.zip"
     lone.parent.mkdir()
     lone.write_bytes(path.read_bytes())
