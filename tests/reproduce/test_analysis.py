@@ -235,3 +235,16 @@ def test_dynamics_claims_leave_out_runs_stopped_on_a_crossing(monkeypatch):
     runs[:2] = [_dyn_run("A", s, 50.0, 1.9, "failed") for s in range(2)]
     rows = claims.dynamics_claims("unused.h5")
     assert len(rows) == 1 and rows[0][4] == "n/a" and "every run stopped" in rows[0][3]
+
+
+def test_dynamics_claims_say_how_long_runs_were_crossed_within_their_grace(monkeypatch):
+    from vertex_env.reproduce import claims
+
+    runs = [*(_dyn_run(lab, s, 1e4, 0.1) for lab in "ABC" for s in range(2))]
+    runs[0].attrs["crossed_stretches"] = "[[2405.0, 2.0], [7000.0, 8.0]]"
+    runs[1].attrs["crossed_stretches"] = "[[300.0, 1.0]]"
+    monkeypatch.setattr(claims, "read_runs", lambda path: runs)
+    at = claims.dynamics_claims("unused.h5")[1][2]
+    assert "A: a crossed cell during 11 time units in 3 stretches, the longest 8" in at
+    assert "B: a crossed" not in at
+    assert analysis.crossed_stretches(runs[:2]) == [(300.0, 1.0), (2405.0, 2.0), (7000.0, 8.0)]

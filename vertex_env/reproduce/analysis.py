@@ -7,6 +7,8 @@ jackknife standard errors over the pooled +1 defects.
 """
 from __future__ import annotations
 
+import json
+
 import warnings
 
 import numpy as np
@@ -63,6 +65,15 @@ def reached(runs) -> list:
 def stop_times(runs) -> list:
     """When the runs that stopped on an instability stopped (their last record), sorted."""
     return sorted(float(r.records["time"][-1]) for r in runs if r.attrs.get("status") == "failed")
+
+
+def crossed_stretches(runs) -> list:
+    """Every (start, length) a run spent with a cell crossing itself under its crossing grace
+    (``RunSpec.crossing_grace``), over ``runs``; runs without a grace have none."""
+    out = []
+    for r in runs:
+        out += [tuple(x) for x in json.loads(r.attrs.get("crossed_stretches", "[]"))]
+    return sorted(out)
 
 
 def mean_series(runs, key):

@@ -236,21 +236,28 @@ def dynamics_claims(path) -> list:
                  "at least one run reaching the end time") for lab in labels if not groups[lab]]
     rows = []
 
-    def left_out(labs) -> str:
+    def notes_on(labs) -> str:
         parts = []
         for lab in labs:
             stops = A.stop_times(every[lab])
             if stops:
                 parts.append(f"{lab}: {len(stops)} of {len(every[lab])} stopped on a crossing "
                              f"at t = {_times(stops)}")
-        return "" if not parts else " (left out: " + "; ".join(parts) + ")"
+        out = "" if not parts else " (left out: " + "; ".join(parts) + ")"
+        for lab in labs:
+            spans = A.crossed_stretches(groups[lab])
+            if spans:
+                out += (f" ({lab}: a crossed cell during {sum(b for _, b in spans):.0f} time "
+                        f"units in {len(spans)} stretches, the longest {max(b for _, b in spans):.0f},"
+                        " within the runs' crossing grace)")
+        return out
 
     def final(lab, key):
         return np.array([float(r.records[key][-1]) for r in groups[lab]])
 
     lab = labels[0]
     runs = groups[lab]
-    at = where(runs, per="a set") + left_out([lab])
+    at = where(runs, per="a set") + notes_on([lab])
     t = runs[0].records["time"]
     end = float(t[-1])  # a record time: 1e4 may read 10000.0000002
     marks = [x for x in (100.0, 1000.0, 1e4) if x <= end * (1 + 1e-9)]
@@ -289,7 +296,7 @@ def dynamics_claims(path) -> list:
     s0 = groups[a][0].scene
     at3 = (f"{s0['nx']}x{s0['ny']}, runs that reached the end: "
            + ", ".join(f"{lab} {len(groups[lab])} of {len(every[lab])}" for lab in (a, b, c))
-           + f"; t = {t_end:g}" + left_out((a, b, c)))
+           + f"; t = {t_end:g}" + notes_on((a, b, c)))
     rows.append((f"{_name(b, groups[b])}: cells barely move and defects persist", REPRO, at3,
                  f"MSD log-log slope over the last decade {slope_text(b)}; MSD at the end "
                  f"{_pm(*msd[b][:2])} (A: {_pm(*msd[a][:2])}, C: {_pm(*msd[c][:2])}); +1 defects "
