@@ -75,6 +75,9 @@ def parse_args(argv=None):
                    help="timesteps between validations (0: no EvalCallback)")
     p.add_argument("--val-episodes", type=int, default=8, help="episodes per validation")
     p.add_argument("--val-seed", type=int, default=2000, help="first validation seed")
+    p.add_argument("--no-start-candidate", action="store_true",
+                   help="multi-agent --resume: validate the start model but do not keep it as "
+                        "the best (its score may be the maximum of an earlier selection)")
     p.add_argument("--eval-episodes", type=int, default=10,
                    help="test episodes at the end (0: no test)")
     p.add_argument("--eval-seed", type=int, default=1000, help="first test seed")
@@ -283,7 +286,8 @@ def train_one(a, seed, hyper, kw, out) -> dict:
         callbacks.append(training.HarnessValidation(
             a.env, training.with_bank(a.env, kw, training.VALIDATION_BANK),
             range(a.val_seed, a.val_seed + a.val_episodes), max(1, a.eval_freq // n_slots), out,
-            marl=True, marl_kwargs=record["marl_kwargs"], verbose=a.verbose))
+            marl=True, marl_kwargs=record["marl_kwargs"], verbose=a.verbose,
+            start_candidate=not a.no_start_candidate))
     elif a.eval_freq > 0 and a.val_episodes > 0:
         val_kw = training.with_bank(a.env, kw, training.VALIDATION_BANK)
         n_val = max(1, min(a.val_episodes, 4))

@@ -172,14 +172,16 @@ class HarnessValidation(BaseCallback):
     """Validation through ``agents.evaluation`` (the harness that tests the models): every
     ``eval_freq`` calls, and once before training (a resumed model is a candidate too), the
     current policy plays the validation ``seeds`` deterministically with the training env's
-    current normalisation; the best mean task return is saved as ``best_model.zip`` with
+    current normalisation (``start_candidate=False``: the start is validated and recorded but
+    not a candidate); the best mean task return is saved as ``best_model.zip`` with
     ``best_vecnormalize.pkl``, every evaluation appended to ``evaluations.npz`` (the format of
     ``EvalCallback``). Used for the multi-agent route, whose vectorised env counts agents, not
     episodes, so ``EvalCallback`` would average agent returns over mixed episodes."""
 
     def __init__(self, env_id, env_kwargs, seeds, eval_freq, out, marl=True, marl_kwargs=None,
-                 verbose=0):
+                 verbose=0, start_candidate=True):
         super().__init__(verbose)
+        self.start_candidate = bool(start_candidate)
         self.env_id, self.env_kwargs, self.seeds = env_id, dict(env_kwargs), list(seeds)
         self.eval_freq, self.out = int(eval_freq), Path(out)
         self.marl, self.marl_kwargs = marl, dict(marl_kwargs or {})
@@ -202,6 +204,8 @@ class HarnessValidation(BaseCallback):
         mean = float(np.mean(returns))
         if self.verbose:
             print(f"validation at {self.num_timesteps}: {mean:.3f} (best {self.best:.3f})")
+        if len(self.results) == 1 and not self.start_candidate:
+            return  # recorded, not a candidate: the start's score may itself be a selected maximum
         if mean > self.best:
             self.best = mean
             self.model.save(self.out / "best_model.zip")
