@@ -377,3 +377,5 @@ def test_a_run_stopped_on_a_crossing_is_carried_on_by_a_grace(client, tmp_path):
         for key in b["records"]:
             assert np.array_equal(a["records"][key][()], b["records"][key][()],
                                   equal_nan=True), key
+    assert "1 went on past crossed cells within a grace of 5: 1 time units" in \
+        figures.caption_line(path)

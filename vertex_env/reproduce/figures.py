@@ -68,7 +68,9 @@ def provenance(path) -> dict:
     out = "" if folder == Path(f"runs/reproduce-{preset}") else f" --out {folder}"
     lo, hi = meta["t_end_stored"]
     return dict(part=part, preset=preset, size=meta.get("size"), n_runs=meta["n_runs"],
-                n_stopped=meta.get("n_stopped", 0),
+                n_stopped=meta.get("n_stopped", 0), n_crossed=meta.get("n_crossed", 0),
+                crossed_time=meta.get("crossed_time", 0.0),
+                crossing_grace=meta.get("crossing_grace", 0.0),
                 t_end=f"{lo:g}" if lo == hi else f"{lo:g}..{hi:g}",
                 core_hours=meta["cpu_s"] / 3600.0,
                 command=f"vertex-env reproduce --{preset} --only {part}{out}")
@@ -79,6 +81,9 @@ def caption_line(path) -> str:
     runs = f"{p['n_runs']} run{'s' if p['n_runs'] != 1 else ''}"
     if p["n_stopped"]:
         runs += f" ({p['n_stopped']} stopped early on a crossing)"
+    if p["n_crossed"]:
+        runs += (f" ({p['n_crossed']} went on past crossed cells within a grace of "
+                 f"{p['crossing_grace']:g}: {p['crossed_time']:.0f} time units in all)")
     return (f"{p['size']}x{p['size']}, {runs} to t = {p['t_end']}; measured cost "
             f"{p['core_hours']:.3g} core-hours; rerun: {p['command']}")
 

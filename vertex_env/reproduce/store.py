@@ -428,6 +428,12 @@ def file_meta(path) -> dict:
         meta["n_runs"] = len(runs)
         # finished, but stopped before their end time (a crossing the T1 rule did not undo)
         meta["n_stopped"] = sum(str(g.attrs.get("status", "")) == "failed" for g in runs)
+        # went on past a crossing within their grace (RunSpec.crossing_grace)
+        spans = [json.loads(g.attrs.get("crossed_stretches", "[]")) for g in runs]
+        meta["n_crossed"] = sum(bool(x) for x in spans)
+        meta["crossed_time"] = float(sum(b for x in spans for _, b in x))
+        graces = {float(g.attrs["crossing_grace"]) for g in runs if "crossing_grace" in g.attrs}
+        meta["crossing_grace"] = max(graces) if graces else 0.0
         ends = [float(g.attrs["t_end"]) for g in runs]
         meta["t_end_stored"] = (min(ends), max(ends)) if ends else (np.nan, np.nan)
     return meta
