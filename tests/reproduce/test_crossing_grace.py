@@ -14,36 +14,54 @@ from vertex_env.reproduce import record, spec
 STRONG = dict(nx=8, ny=8, p0=3.2, zeta=-0.8, crossings="collapse")
 
 
-def _looks(sim, grace, t_end):
-    crossings = record.Crossings(grace)
+def _looks(seed, grace, t_end, while_crossed=""):
+    """Step the strong case to ``t_end``, a look every time unit; the ``Crossings`` (its
+    ``sim``: the simulation it left, also when it raised)."""
+    crossings = record.Crossings(grace, while_crossed=while_crossed)
+    sim = Simulation(Scene(seed=seed, **STRONG))
     for s in range(100, int(round(t_end * 100)) + 1, 100):
-        crossings.step_to(sim, s)
+        sim = crossings.step_to(sim, s, "collapse")
     return crossings
 
 
 def test_without_a_grace_the_first_crossing_stops_the_run():
-    sim = Simulation(Scene(seed=1, **STRONG))
+    crossings = record.Crossings(0.0)
     with pytest.raises(NumericalInstabilityError, match="crosses itself"):
-        _looks(sim, 0.0, 30.0)
-    assert sim.t == pytest.approx(20.0) and len(sim.crossing_cells())
+        sim = Simulation(Scene(seed=1, **STRONG))
+        for s in range(100, 3001, 100):
+            sim = crossings.step_to(sim, s, "collapse")
+    assert crossings.sim.t == pytest.approx(20.0) and len(crossings.sim.crossing_cells())
 
 
 def test_a_crossing_shorter_than_the_grace_is_stepped_over_and_kept():
-    sim = Simulation(Scene(seed=1, **STRONG))
-    crossings = _looks(sim, 5.0, 30.0)
+    crossings = _looks(1, 5.0, 30.0)
     assert crossings.since is None and len(crossings.stretches) == 1
     start, length = crossings.stretches[0]
     assert start == pytest.approx(20.0) and length == pytest.approx(1.0)
     assert crossings.total == pytest.approx(1.0)
+    sim = crossings.sim
     assert sim.t == pytest.approx(30.0) and not len(sim.crossing_cells())
     sim.check()  # a tiling again
+    assert sim.scene.crossings == "collapse"
 
 
 def test_a_crossing_longer_than_the_grace_stops_the_run_and_says_so():
+    crossings = record.Crossings(2.0)
     sim = Simulation(Scene(seed=0, **STRONG))
     with pytest.raises(NumericalInstabilityError, match="persisted from t = 22"):
-        _looks(sim, 2.0, 30.0)
-    assert sim.t == pytest.approx(25.0)  # seen at 22, 23, 24, 25: more than 2 after 22
+        for s in range(100, 3001, 100):
+            sim = crossings.step_to(sim, s, "collapse")
+    assert crossings.sim.t == pytest.approx(25.0)  # seen at 22, 23, 24, 25: more than 2 after 22
+
+
+def test_while_crossed_steps_under_allow_and_returns_to_the_scene_policy():
+    """Seed 0 crosses at t = 22 for 5 time units under the collapse pass; stepped under 'allow'
+    while crossed the stretch differs, and once it closes the run is back under 'collapse'."""
+    under_collapse = _looks(0, 10.0, 30.0)
+    crossings = _looks(0, 10.0, 30.0, while_crossed="allow")
+    assert crossings.stretches and crossings.stretches[0][0] == pytest.approx(22.0)
+    assert crossings.stretches != under_collapse.stretches  # 4 time units against 5
+    assert crossings.since is None and crossings.sim.scene.crossings == "collapse"
 
 
 def _spec(seed, grace, t_end=30.0):

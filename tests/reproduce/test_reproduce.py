@@ -353,13 +353,14 @@ def test_store_waits_for_another_processs_lock(tmp_path):
 
 
 def test_a_run_stopped_on_a_crossing_is_carried_on_by_a_grace(client, tmp_path):
-    """8x8, p0 = 3.2, zeta = -0.8, seed 1 crosses at t = 20 for one time unit: without a grace it
+    """8x8, p0 = 3.2, zeta = -0.8, seed 1 crosses at t = 20: without a grace it
     is stored stopped there; the same spec with a grace continues it from its stop state (a run
     that never crossed is taken as it is), and gives the records of a run under the grace
     straight from t = 0."""
     def run_set(grace):
         runs = tuple(spec.make_run(label, 1, nx=8, ny=8, p0=3.2, zeta=zeta, t_end=30.0,
-                                   per_decade=6, crossing_grace=grace)
+                                   per_decade=6, crossing_grace=grace,
+                                   while_crossed="allow" if grace else "")
                      for label, zeta in (("X", -0.8), ("Y", -0.5)))  # Y never crosses
         return spec.RunSet("dynamics", "dynamics", runs)
 
@@ -374,8 +375,8 @@ def test_a_run_stopped_on_a_crossing_is_carried_on_by_a_grace(client, tmp_path):
         assert a.attrs["status"] == b.attrs["status"] == "complete"
         assert json.loads(a.attrs["crossed_stretches"]) == json.loads(b.attrs["crossed_stretches"])
         assert [round(x) for x, _ in json.loads(a.attrs["crossed_stretches"])] == [20]
+        assert a.attrs["error"] == ""
         for key in b["records"]:
             assert np.array_equal(a["records"][key][()], b["records"][key][()],
                                   equal_nan=True), key
-    assert "1 went on past crossed cells within a grace of 5: 1 time units" in \
-        figures.caption_line(path)
+    assert "1 went on past crossed cells within a grace of 5: " in figures.caption_line(path)

@@ -248,26 +248,33 @@ class Crossings:
     A ``CROSSING`` stop (a cell crossing itself at the end of a step call; under the paper's
     scene, a corner folded across a junction just longer than l0, which no rule undoes) is
     tolerated while the crossing lasts at most ``grace`` time: the run steps on from the state
-    with the crossing. The stretch is closed at the first look that finds no crossed cell and
-    kept as (start, length); a crossing seen at every look for longer than ``grace`` stops the
-    run as without a grace. ``since``: the start of the open stretch (None: no crossing now).
-    Kept in the run's checkpoints and end state, so a resumed run decides as one that never
-    stopped."""
+    with the crossing, under the policy ``while_crossed`` if one is given (``"allow"``: without
+    the collapse pass, which keeps such folds in place), looking for crossed cells at every look.
+    The stretch is closed at the first look that finds none (the run returns to its scene's
+    policy) and kept as (start, length); a crossing seen at every look for longer than ``grace``
+    stops the run as without a grace. ``since``: the start of the open stretch (None: no
+    crossing now). Kept in the run's checkpoints and end state, so a resumed run decides as one
+    that never stopped."""
 
-    def __init__(self, grace: float, since=None, stretches=()):
+    def __init__(self, grace: float, since=None, stretches=(), while_crossed: str = ""):
         self.grace = float(grace)
         self.since = None if since is None else float(since)
         self.stretches = [(float(a), float(b)) for a, b in stretches]
+        self.while_crossed = str(while_crossed)
+        self.sim = None  # the simulation the last step_to left
 
     @classmethod
-    def from_meta(cls, grace, meta, sim):
-        """From a run state's metadata; a state written without (a run stopped on a crossing,
-        continued under a grace) opens a stretch now if it holds a crossed cell."""
-        got = meta.get("crossings")
+    def of(cls, spec, meta=None, sim=None):
+        """For ``spec``, from a run state's metadata (None: a fresh run); a state written
+        without (a run stopped on a crossing, continued under a grace) opens a stretch now if
+        it holds a crossed cell."""
+        got = (meta or {}).get("crossings")
         if got is not None:
-            return cls(grace, got["since"], got["stretches"])
-        since = sim.t if grace > 0 and len(sim.crossing_cells()) else None
-        return cls(grace, since)
+            return cls(spec.crossing_grace, got["since"], got["stretches"], spec.while_crossed)
+        since = None
+        if sim is not None and spec.crossing_grace > 0 and len(sim.crossing_cells()):
+            since = sim.t
+        return cls(spec.crossing_grace, since, (), spec.while_crossed)
 
     def to_meta(self):
         """What a run state keeps; None without a grace (a run without one stops at its first
@@ -281,30 +288,51 @@ class Crossings:
         """Time spent crossed, closed stretches only (looks resolve it to ``track_steps``)."""
         return float(sum(b for _, b in self.stretches))
 
-    def step_to(self, sim, target: int) -> None:
-        """Advance ``sim`` to step ``target``; raises ``NumericalInstabilityError`` for every
-        failure this grace does not cover."""
+    def _policy(self, sim, scene_policy):
+        """``sim`` under the crossing policy it should step with now."""
+        want = self.while_crossed if (self.since is not None and self.while_crossed) \
+            else scene_policy
+        if sim.scene.crossings == want:
+            return sim
+        return sim.copy(sim.scene.replace(crossings=want))
+
+    def step_to(self, sim, target: int, scene_policy: str):
+        """Advance ``sim`` to step ``target`` and return the simulation to go on with (a copy
+        under another crossing policy when a stretch opens or closes); raises
+        ``NumericalInstabilityError`` for every failure this grace does not cover; the
+        simulation it leaves is then ``self.sim``."""
         from ..parameters import CROSSING, STATUS_TEXT
         from ..simulation import NumericalInstabilityError
 
+        sim = self.sim = self._policy(sim, scene_policy)
         while sim.steps < target:
             try:
                 sim.step(int(target - sim.steps))
+                crossed = (self.since is not None and sim.scene.crossings == "allow"
+                           and len(sim.crossing_cells()))
             except NumericalInstabilityError as exc:
                 if self.grace <= 0 or exc.reason != STATUS_TEXT[CROSSING]:
                     raise
-                if self.since is None:
-                    self.since = sim.t
-                elif sim.t - self.since > self.grace + 1e-9 * max(1.0, sim.t):  # not rounding
-                    raise NumericalInstabilityError(
-                        f"{exc} The crossing persisted from t = {self.since:.6g}, longer than "
-                        f"the run's crossing grace {self.grace:g}.", time=exc.time,
-                        step=exc.step, reason=exc.reason, cells=exc.cells,
-                        junctions=exc.junctions) from None
+                crossed = True
+            if not crossed:
+                if self.since is not None:
+                    self.stretches.append((self.since, sim.t - self.since))
+                    self.since = None
+                    sim = self.sim = self._policy(sim, scene_policy)
                 continue
-            if self.since is not None:
-                self.stretches.append((self.since, sim.t - self.since))
-                self.since = None
+            if self.since is None:
+                self.since = sim.t
+                sim = self.sim = self._policy(sim, scene_policy)
+            elif sim.t - self.since > self.grace + 1e-9 * max(1.0, sim.t):  # not rounding
+                cells = tuple(int(c) for c in sim.crossing_cells())
+                raise NumericalInstabilityError(
+                    f"step {sim.steps} (t = {sim.t:.6g}): {STATUS_TEXT[CROSSING]}; cells "
+                    f"{list(cells)}. The crossing persisted from t = {self.since:.6g}, longer "
+                    f"than the run's crossing grace {self.grace:g} (stepping under "
+                    f"crossings='{sim.scene.crossings}'). The simulation keeps this state.",
+                    time=sim.t, step=sim.steps, reason=STATUS_TEXT[CROSSING],
+                    cells=cells) from None
+        return sim
 
 
 # --------------------------------------------------------------------------- the run
@@ -365,12 +393,12 @@ def run_one(spec: RunSpec | dict, checkpoint_dir=None, checkpoint_every: float =
         wall_before = restored["meta"]["wall_s"]
         cpu_before = restored["meta"]["cpu_s"]
         resumed_from = sim.steps
-        crossings = Crossings.from_meta(spec.crossing_grace, restored["meta"], sim)
+        crossings = Crossings.of(spec, restored["meta"], sim)
     elif begin is not None:
         sim, msd = begin["sim"], begin["msd"]
         rows, snaps, profs, wall_before, cpu_before = [], {}, {}, 0.0, 0.0
         resumed_from = sim.steps
-        crossings = Crossings.from_meta(spec.crossing_grace, begin["meta"], sim)
+        crossings = Crossings.of(spec, begin["meta"], sim)
     else:
         sim = Simulation(spec.scene_obj)
         msd = MSDRecorder(sim)
@@ -382,7 +410,7 @@ def run_one(spec: RunSpec | dict, checkpoint_dir=None, checkpoint_every: float =
             snaps[0] = snapshot(sim)
         if 0 in profs_at:
             profs[0] = profile(sim, spec.profile_dr)
-        crossings = Crossings(spec.crossing_grace)
+        crossings = Crossings.of(spec)
     last_ckpt = time.perf_counter()
     status, error = "complete", None
     stepping = 0.0
@@ -395,8 +423,9 @@ def run_one(spec: RunSpec | dict, checkpoint_dir=None, checkpoint_every: float =
     for s in events[events > sim.steps]:
         t0 = time.perf_counter()
         try:
-            crossings.step_to(sim, int(s))
+            sim = crossings.step_to(sim, int(s), spec.scene_obj.crossings)
         except NumericalInstabilityError as exc:
+            sim = crossings.sim  # the state the failure left, under the policy it stepped with
             status, error = "failed", str(exc)
             stepping += time.perf_counter() - t0
             break

@@ -97,6 +97,10 @@ class RunSpec:
             Until its first crossing a run is the same trajectory whatever its grace, so a
             spec with a grace continues a stored run of the same spec without one
             (``base_identity``).
+        while_crossed: the scene's crossing policy while a crossing lasts ("" : the scene's
+            own). ``"allow"`` steps without the collapse pass, which, acting on a crossed cell,
+            keeps the fold (docs/model.md); the run looks for the crossing at every look and
+            returns to the scene's policy at the first look without one.
     """
 
     name: str
@@ -111,6 +115,7 @@ class RunSpec:
     profile_dr: float = 0.2
     undo_window: float = 0.1
     crossing_grace: float = 0.0
+    while_crossed: str = ""
 
     def __post_init__(self):
         for key in ("snapshot_steps", "profile_steps"):
@@ -133,6 +138,10 @@ class RunSpec:
         if not (math.isfinite(self.crossing_grace) and self.crossing_grace >= 0):
             raise ValueError(f"{self.name}: crossing_grace must be a finite time >= 0, got "
                              f"{self.crossing_grace}")
+        if self.while_crossed and (self.while_crossed not in ("allow", "collapse", "raise")
+                                   or not self.crossing_grace):
+            raise ValueError(f"{self.name}: while_crossed must be '', 'allow', 'collapse' or "
+                             f"'raise', and needs a crossing_grace; got {self.while_crossed!r}")
 
     @property
     def scene_obj(self) -> Scene:
@@ -186,13 +195,14 @@ class RunSpec:
                 + (0.0 if start else BUILD_S_PER_CELL * self.cells))
 
     def to_dict(self) -> dict:
-        """The spec as JSON-able values; ``crossing_grace`` only when set, so specs written
-        before it existed keep their digests and identities."""
+        """The spec as JSON-able values; ``crossing_grace`` and ``while_crossed`` only when
+        set, so specs written before they existed keep their digests and identities."""
         d = dataclasses.asdict(self)
         for key in ("snapshot_steps", "profile_steps"):
             d[key] = list(d[key])
-        if not d["crossing_grace"]:
-            d.pop("crossing_grace")
+        for key in ("crossing_grace", "while_crossed"):
+            if not d[key]:
+                d.pop(key)
         return d
 
     def to_json(self) -> str:
@@ -216,7 +226,7 @@ class RunSpec:
         """The identity of this spec without its crossing grace: the stored runs whose
         trajectory this one continues (a run without a grace stops at its first crossing,
         the point up to which both are the same)."""
-        return dataclasses.replace(self, crossing_grace=0.0).identity
+        return dataclasses.replace(self, crossing_grace=0.0, while_crossed="").identity
 
     def with_t_end(self, t_end: float) -> "RunSpec":
         return dataclasses.replace(self, t_end=float(t_end))
@@ -257,7 +267,7 @@ class RunSet:
 
 def make_run(label, seed, *, nx, ny, p0, zeta, t_end, dt=0.01, per_decade=12,
              snapshot_times=(), profile_times=(), name=None, crossing_grace=0.0,
-             **scene_fields) -> RunSpec:
+             while_crossed="", **scene_fields) -> RunSpec:
     """A ``RunSpec`` from physical parameters; records log-spaced from t = 0.1. Runs collapse
     folds at any length (``Scene(crossings="collapse")``): under the default policy the paper's
     scene at 64x64 stopped on a fold before t = 1000 in 12 of 13 runs."""
@@ -269,7 +279,8 @@ def make_run(label, seed, *, nx, ny, p0, zeta, t_end, dt=0.01, per_decade=12,
                    record_first=max(1, scene.steps_in(0.1)) if dt <= 0.1 else 1,
                    snapshot_steps=tuple(scene.steps_in(t) for t in snapshot_times),
                    profile_steps=tuple(scene.steps_in(t) for t in profile_times),
-                   track_steps=track, crossing_grace=float(crossing_grace))
+                   track_steps=track, crossing_grace=float(crossing_grace),
+                   while_crossed=str(while_crossed))
 
 
 def parse_sets(text: str) -> list:
@@ -295,7 +306,7 @@ class Part:
 
     ``points``: (label, p0, zeta) for every parameter point; ``None`` for the dynamics and
     snapshot parts, which take the Fig. 2 sets (or ``--sets``; snapshots the first set only).
-    ``crossing_grace``: ``RunSpec.crossing_grace`` of its runs.
+    ``crossing_grace``, ``while_crossed``: those of its runs (``RunSpec``).
     """
 
     name: str
@@ -308,6 +319,7 @@ class Part:
     per_decade: int = 12
     figures: str = ""
     crossing_grace: float = 0.0
+    while_crossed: str = ""
 
 
 def _grid(p0s, zetas):
@@ -330,8 +342,10 @@ def _setc(p0s, zeta=-0.1):
 _PROFILE_POINT = (("P", 3.2, -0.18),)
 
 #: How long the paper preset's long runs (dynamics, profiles) tolerate a cell crossing itself
-#: (``RunSpec.crossing_grace``): set A's folds, which no rule undoes, heal by themselves within
-#: 2-8 time units (docs/model.md); 20 was fixed before any run continued under it.
+#: (``RunSpec.crossing_grace``), stepping under ``crossings="allow"`` meanwhile
+#: (``while_crossed``): set A's folds, which no rule undoes, heal by themselves within 1-8
+#: time units that way, but not under the collapse pass (docs/model.md). 20 was fixed before
+#: any run continued under it.
 PAPER_GRACE = 20.0
 
 PRESETS = {
@@ -343,14 +357,15 @@ PRESETS = {
              "(3 runs a point, t = 3e3), 32x32 Fig. 2 (3 sets x 10 runs, t = 4e4)",
         parts=dict(
             profiles=Part("profiles", 64, 20, 1000.0, _PROFILE_POINT, profile_times=(1000.0,),
-                          per_decade=6, figures="Figs. 4, 5b", crossing_grace=PAPER_GRACE),
+                          per_decade=6, figures="Figs. 4, 5b", crossing_grace=PAPER_GRACE,
+                          while_crossed="allow"),
             snapshots=Part("snapshots", 32, 1, 1.0e4, None, snapshot_times=(1.0e3, 1.0e4),
                            figures="Figs. 1b, 1c, 3"),
             setc=Part("setc", 32, 3, 1.0e4, _setc(SETC_P0), figures="set-C scan"),
             zetac=Part("zetac", 32, 3, 3000.0, _grid(ZETAC_P0, ZETAC_ZETA), per_decade=6,
                        figures="phase diagram, zeta_c(p0)"),
             dynamics=Part("dynamics", 32, 10, 4.0e4, None, figures="Figs. 1c, 2",
-                          crossing_grace=PAPER_GRACE),
+                          crossing_grace=PAPER_GRACE, while_crossed="allow"),
         )),
     # minutes on two cores: the same parts, smaller and shorter
     "quick": dict(
@@ -403,13 +418,15 @@ def part_set(preset: str, part: str, sets=FIG2_SETS, t_end: float | None = None)
                                  t_end=t_end, per_decade=p.per_decade,
                                  snapshot_times=p.snapshot_times,
                                  profile_times=p.profile_times,
-                                 crossing_grace=p.crossing_grace))
+                                 crossing_grace=p.crossing_grace,
+                                 while_crossed=p.while_crossed))
     point_text = ", ".join(f"{lab}: p0={a:g}, zeta={b:g}" for lab, a, b in points[:6])
     if len(points) > 6:
         point_text += f", ... ({len(points)} points)"
     desc = (f"{p.figures} ({part}): {len(points)} parameter point(s) ({point_text}) x "
             f"{p.seeds} seed(s), {p.size}x{p.size} cells, t = 0..{t_end:g}"
-            + (f", crossings tolerated for {p.crossing_grace:g}" if p.crossing_grace else ""))
+            + (f", crossings tolerated for {p.crossing_grace:g}" if p.crossing_grace else "")
+            + (f" (stepping under '{p.while_crossed}' meanwhile)" if p.while_crossed else ""))
     meta = dict(preset=preset, part=part, points=[list(x) for x in points], size=p.size,
                 seeds=p.seeds, t_end=t_end, figures=p.figures,
                 snapshot_times=list(p.snapshot_times), profile_times=list(p.profile_times))
