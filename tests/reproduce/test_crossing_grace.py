@@ -76,6 +76,11 @@ def test_a_grace_changes_the_identity_but_not_the_base_and_zero_keeps_old_digest
     assert spec.RunSpec.from_dict(json.loads(graced.to_json())) == graced
     with pytest.raises(ValueError, match="crossing_grace"):
         _spec(0, float("nan"))
+    with pytest.raises(ValueError, match="needs a crossing_grace"):
+        spec.make_run("X", 0, nx=8, ny=8, p0=3.2, zeta=-0.8, t_end=30.0, while_crossed="allow")
+    allowing = spec.make_run("X", 0, nx=8, ny=8, p0=3.2, zeta=-0.8, t_end=30.0, per_decade=6,
+                             crossing_grace=5.0, while_crossed="allow")
+    assert allowing.identity != graced.identity and allowing.base_identity == plain.identity
 
 
 def test_a_run_killed_inside_a_crossed_stretch_resumes_to_the_same_result(tmp_path):

@@ -17,6 +17,10 @@ same run. Records are bit-identical to a run that never stopped, because the tra
 depend on how the steps are chunked and every look at the state happens at fixed steps (the MSD
 tracking grid, the record, snapshot and profile steps), none of which depends on the end time.
 
+A spec with a crossing grace (``RunSpec.crossing_grace``) steps over a cell crossing itself for
+at most that long (``Crossings``), under ``RunSpec.while_crossed`` meanwhile, and keeps the
+crossed stretches with the run.
+
 This module reads the simulator only through ``Simulation`` and ``vertex_env.observables``.
 """
 from __future__ import annotations
