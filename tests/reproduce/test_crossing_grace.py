@@ -3,6 +3,7 @@ longer one stops the run, the stretches are kept and survive a checkpoint; a spe
 grace keeps the digest it had before the field existed. The case: 8x8, p0 = 3.2, zeta = -0.8
 (strong activity) under ``crossings="collapse"``: seed 1 crosses at t = 20 for one time unit,
 seed 0 at t = 22 for five."""
+import dataclasses
 import json
 
 import numpy as np
@@ -83,8 +84,12 @@ def test_a_grace_changes_the_identity_but_not_the_base_and_zero_keeps_old_digest
     assert allowing.identity != graced.identity and allowing.base_identity == plain.identity
 
 
-def test_a_run_killed_inside_a_crossed_stretch_resumes_to_the_same_result(tmp_path):
-    graced = _spec(0, 10.0)
+@pytest.mark.parametrize("while_crossed", ["", "allow"])
+def test_a_run_killed_inside_a_crossed_stretch_resumes_to_the_same_result(tmp_path,
+                                                                          while_crossed):
+    """Killed at t = 24, inside the stretch from t = 22 (under 'allow' the checkpoint holds the
+    simulation under that policy): resumed, the same stretches and records."""
+    graced = dataclasses.replace(_spec(0, 10.0), while_crossed=while_crossed)
     straight = record.run_one(graced)
     assert straight["status"] == "complete"
     assert [round(a) for a, _ in straight["crossings"]["stretches"]] == [22]

@@ -245,7 +245,7 @@ def dynamics_claims(path) -> list:
                              f"at t = {_times(stops)}")
         out = "" if not parts else " (left out: " + "; ".join(parts) + ")"
         for lab in labs:
-            spans = A.crossed_stretches(groups[lab])
+            spans = A.crossed_stretches(every[lab])
             if spans:
                 out += (f" ({lab}: a crossed cell during {sum(b for _, b in spans):.0f} time "
                         f"units in {len(spans)} stretches, the longest {max(b for _, b in spans):.0f},"
