@@ -48,6 +48,7 @@ def test_check_finds_a_cell_that_crosses_itself():
     assert {int(c) for c in bad} == cells
     with pytest.raises(TopologyError, match="not simple polygons"):
         sim.check()
+    assert set(sim.crossing_cells().tolist()) == cells  # the public view of the same test
 
 
 def test_a_junction_carried_through_zero_length_is_collapsed():
