@@ -54,13 +54,9 @@ def describe(sim, cell) -> str:
 def heal(start, scene, horizon) -> None:
     """Continue ``start`` under crossings='allow' for ``horizon`` time units, looking every
     unit: how many looks find a crossed cell, which cells, how long each crossed stretch."""
-    from vertex_env.mesh.simplicity import crossing_cells
+    from heal_policies import looks_crossed  # beside this script
 
-    run = start.copy(scene.replace(crossings="allow"))
-    looks = []
-    for _ in range(int(horizon)):
-        run.run(1.0)
-        looks.append([int(c) for c in crossing_cells(run.geometry())])
+    looks = [c.tolist() for c in looks_crossed(start, "allow", int(horizon))]
     bad = np.array([bool(x) for x in looks])
     t = start.t + np.arange(1, len(looks) + 1)
     stretches = [len(g) for g in "".join("x" if b else " " for b in bad).split()]

@@ -17,8 +17,10 @@ import sys
 import numpy as np
 
 
-def looks_crossed(sim, policy: str, looks: int) -> np.ndarray:
-    """Crossed-cell counts at ``looks`` looks, one a unit of time, under ``policy``."""
+def looks_crossed(sim, policy: str, looks: int) -> list:
+    """The crossed cells (an index array, empty for none) at ``looks`` looks, one a unit of
+    time, continuing a copy of ``sim`` under ``policy`` (a crossing stop is stepped over)."""
+    from vertex_env.parameters import CROSSING, STATUS_TEXT
     from vertex_env.simulation import NumericalInstabilityError
 
     run = sim.copy(sim.scene.replace(crossings=policy))
@@ -29,10 +31,10 @@ def looks_crossed(sim, policy: str, looks: int) -> np.ndarray:
             try:
                 run.step(target - run.steps)
             except NumericalInstabilityError as exc:
-                if "crosses itself" not in exc.reason:
+                if exc.reason != STATUS_TEXT[CROSSING]:
                     raise
-        out.append(len(run.crossing_cells()))
-    return np.array(out)
+        out.append(run.crossing_cells())
+    return out
 
 
 def main(argv=None) -> int:
@@ -47,7 +49,7 @@ def main(argv=None) -> int:
         sim = state.decode(path)["sim"]
         print(f"{path}: t = {sim.t:.0f}, crossed cells {sim.crossing_cells().tolist()}")
         for policy in a.policies.split(","):
-            seen = looks_crossed(sim, policy, a.looks)
+            seen = np.array([len(c) for c in looks_crossed(sim, policy, a.looks)])
             bad = np.flatnonzero(seen)
             clear = np.flatnonzero(seen == 0)
             print(f"  {policy}: crossed at {len(bad)} of {len(seen)} looks; first without "

@@ -7,15 +7,13 @@ jackknife standard errors over the pooled +1 defects.
 """
 from __future__ import annotations
 
-import json
-
 import warnings
 
 import numpy as np
 
 from ..observables.profiles import DefectProfiles, correlation_from_moments
 from ..stats import mean_ci, student_t_quantile
-from .store import read_runs
+from .store import crossed_stretches_of, read_runs
 
 def t95(n: int) -> float:
     """The 97.5 % quantile of Student's t with n - 1 degrees of freedom (NaN for n < 2): the
@@ -70,10 +68,7 @@ def stop_times(runs) -> list:
 def crossed_stretches(runs) -> list:
     """Every (start, length) a run spent with a cell crossing itself under its crossing grace
     (``RunSpec.crossing_grace``), over ``runs``; runs without a grace have none."""
-    out = []
-    for r in runs:
-        out += [tuple(x) for x in json.loads(r.attrs.get("crossed_stretches", "[]"))]
-    return sorted(out)
+    return sorted(tuple(x) for r in runs for x in crossed_stretches_of(r.attrs))
 
 
 def mean_series(runs, key):

@@ -210,14 +210,12 @@ def plan(path, specs, states_dir=None) -> dict:
     for spec in specs:
         a = have.get(spec.name)
         base = a is not None and a.get("identity") == spec.base_identity != spec.identity
-        stopped = a is not None and a.get("status") == "failed"
-        if base and stopped and stopped_on_crossing(a):
-            stopped = False  # the grace carries it on
+        carried = base and stopped_on_crossing(a)  # the grace carries it on from its stop
         if a is None:
             out[spec.name] = ("new", "not stored")
         elif a.get("identity") != spec.identity and not base:
             out[spec.name] = ("new", "stored as another run (other spec)")
-        elif stopped or int(a["steps"]) >= spec.n_steps:
+        elif (a.get("status") == "failed" and not carried) or int(a["steps"]) >= spec.n_steps:
             out[spec.name] = ("done", f"stored to t = {float(a['t_end']):g}")
         else:
             state = end_state_path(states_dir, spec.name, int(a["steps"]))
@@ -227,6 +225,12 @@ def plan(path, specs, states_dir=None) -> dict:
                 out[spec.name] = ("new", f"stored to t = {float(a['t_end']):g} but its end "
                                          f"state {state} is missing: redone from t = 0")
     return out
+
+
+def crossed_stretches_of(attrs) -> list:
+    """The [start, length] stretches a stored run (its attributes) spent crossed within its
+    crossing grace; none for a run without one."""
+    return json.loads(attrs.get("crossed_stretches", "[]"))
 
 
 def stopped_on_crossing(attrs) -> bool:
@@ -429,7 +433,7 @@ def file_meta(path) -> dict:
         # finished, but stopped before their end time (a crossing the T1 rule did not undo)
         meta["n_stopped"] = sum(str(g.attrs.get("status", "")) == "failed" for g in runs)
         # went on past a crossing within their grace (RunSpec.crossing_grace)
-        spans = [json.loads(g.attrs.get("crossed_stretches", "[]")) for g in runs]
+        spans = [crossed_stretches_of(g.attrs) for g in runs]
         meta["n_crossed"] = sum(bool(x) for x in spans)
         meta["crossed_time"] = float(sum(b for x in spans for _, b in x))
         graces = {float(g.attrs["crossing_grace"]) for g in runs if "crossing_grace" in g.attrs}
