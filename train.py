@@ -81,9 +81,11 @@ def parse_args(argv=None):
     p.add_argument("--eval-episodes", type=int, default=10,
                    help="test episodes at the end (0: no test)")
     p.add_argument("--eval-seed", type=int, default=1000, help="first test seed")
-    p.add_argument("--imitate", default=None, metavar="JSON",
-                   help="a task's references.json: clone its feedback controller before RL "
-                        "(agents.imitation)")
+    p.add_argument("--imitate", default=None, metavar="JSON|MODEL",
+                   help="clone before RL (agents.imitation): a task's references.json (its "
+                        "feedback controller) or a trained single-agent model of the task (a run "
+                        "folder or .zip; its statistics beside it), e.g. to distil it into the "
+                        "multi-agent route")
     p.add_argument("--imitate-episodes", type=int, default=200)
     p.add_argument("--imitate-change-weight", type=float, default=1.0,
                    help="weight of the samples where the expert changes its command (a guard "
@@ -262,9 +264,8 @@ def train_one(a, seed, hyper, kw, out) -> dict:
         reset = True
         if a.imitate:
             from agents import imitation
-            from agents.controllers import reference_policies
 
-            expert = reference_policies(a.imitate)["feedback"]
+            expert = imitation.expert_of(a.imitate, a.env)
             if a.marl:
                 obs, acts, changed = imitation.expert_data_marl(a.env, train_kw, marl_kwargs, expert,
                                                        a.imitate_episodes, 10_000 * (seed + 1))

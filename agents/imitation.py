@@ -1,4 +1,4 @@
-"""Start PPO from a demonstration: behaviour cloning of a hand-written controller, then RL.
+"""Start PPO from a demonstration: behaviour cloning of a controller, then RL.
 
 ``train.py --imitate models/disturbance/references.json --imitate-episodes 200`` plays the
 task's feedback controller (chosen on validation seeds) on start states of the training bank,
@@ -7,6 +7,8 @@ controller's actions (mean squared error), sets the policy's spread to ``log_std
 lets PPO continue from there. Why: PPO from scratch (3 seeds, 2.5e5 steps) never learned to
 react to the hidden patch (``docs/control.md``); a demonstration puts it where that reaction
 is already made, and RL can then improve on it or not, which the evaluation shows.
+``--imitate models/two_disturbances/ppo_ft/seed0`` plays a trained single-agent model instead
+(``expert_of``): with ``--marl`` its whole-tissue actions are distilled into the agents' windows.
 
 The samples that decide an episode are rare: a guard switches on once or twice per episode, in
 1% of the multi-agent samples, and a clone that matches 99.5% of all signs matched 25% of those
@@ -20,6 +22,37 @@ import numpy as np
 
 
 CHANGE = 0.5  # action units: a command that moves by more than this is a change (a guard on)
+
+
+def expert_of(source, env_id):
+    """``env -> Policy`` of a demonstrator: a task's ``references.json`` gives its feedback
+    controller; a trained single-agent model of ``env_id`` (a run folder or a ``.zip``, with its
+    ``VecNormalize`` statistics beside it) plays its deterministic action. The multi-agent route
+    clones either from the whole-tissue observation (``expert_data_marl``)."""
+    import json
+    from pathlib import Path
+
+    from .controllers import reference_policies
+    from .evaluation import load_run, run_config_of, sb3_policy
+
+    path = Path(source)
+    if not path.exists():
+        raise FileNotFoundError(f"--imitate {source}: no such file or folder")
+    if path.suffix == ".json":
+        refs = reference_policies(path)
+        if "feedback" not in refs:
+            raise ValueError(f"{source} names no feedback controller")
+        return refs["feedback"]
+    model, stats, file = load_run(path)
+    config = run_config_of(file)
+    if config is not None:
+        record = json.loads(config.read_text())
+        if record.get("marl"):
+            raise ValueError(f"{file} is a multi-agent model: the demonstrator acts on the whole "
+                             f"tissue (a single-agent model of the task)")
+        if record.get("env") not in (None, env_id):
+            raise ValueError(f"{file} was trained on {record['env']}, not {env_id}")
+    return sb3_policy(model, "teacher", normalizer=stats)
 
 
 def _changed(a, prev):
