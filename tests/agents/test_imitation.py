@@ -119,3 +119,42 @@ def test_clone_agreement_counts_every_sample_by_kind():
     assert out["on_n"] > 0 and out["on_agree"] == 0 and out["hold_agree"] == 0
     total = out["on_n"] + out["hold_n"] + out["free_n"]
     assert total % 16 == 0 and total > 0
+
+
+def test_a_trained_model_demonstrates_what_it_plays(tmp_path):
+    """``expert_of`` on a saved single-agent run plays that model's deterministic action on the
+    normalised observation; a multi-agent model or another task's model is refused."""
+    import json
+
+    import pytest
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.evaluation import make_env
+    from agents.imitation import expert_of
+    from vertex_env.envs import factory
+
+    task = "vertex_env/Disturbance-v1"
+    kw = dict(nx=8, ny=8, warmup=5.0, bank_size=2, control_interval=0.5)
+    venv = VecNormalize(factory.make(task, "sb3", 1, seed=0, flat=True, **kw))
+    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=16, seed=0, device="cpu",
+                policy_kwargs={"net_arch": [8]})
+    rng = np.random.default_rng(1)
+    venv.obs_rms.mean = rng.normal(size=venv.observation_space.shape)  # not the identity
+    model.save(tmp_path / "model.zip")
+    venv.save(str(tmp_path / "vecnormalize.pkl"))
+    (tmp_path / "run_config.json").write_text(json.dumps({"env": task, "marl": False}))
+    env = make_env(task, {**kw, "flat": True})
+    obs, _ = env.reset(seed=3)
+    teacher = expert_of(tmp_path, task)(env)
+    expected, _ = model.predict(venv.normalize_obs(obs), deterministic=True)
+    np.testing.assert_array_equal(teacher.act(obs), expected)
+    with pytest.raises(ValueError, match="not vertex_env/TwoDisturbances-v1"):
+        expert_of(tmp_path, "vertex_env/TwoDisturbances-v1")
+    (tmp_path / "run_config.json").write_text(json.dumps({"env": task, "marl": True}))
+    with pytest.raises(ValueError, match="multi-agent"):
+        expert_of(tmp_path, task)
+    with pytest.raises(FileNotFoundError):
+        expert_of(tmp_path / "nothing", task)
+    env.close()
+    venv.close()
