@@ -57,14 +57,18 @@ def learning_curves(run_dirs, path, title=None):
     return Path(path)
 
 
-def side_by_side_gif(env_id, env_kwargs, left, right, seed, path, fps=6, labels=("", "")):
+def side_by_side_gif(env_id, env_kwargs, left, right, seed, path, fps=6, labels=("", ""),
+                     marl_kwargs=(None, None)):
     """Run ``left`` and ``right`` (functions env -> Policy) from ``reset(seed=seed)`` (the same
-    start state and task draws) and write their frames side by side (imageio GIF)."""
+    start state and task draws) and write their frames side by side (imageio GIF).
+    ``marl_kwargs``: per side, the multi-agent env's options for a multi-agent policy (None: the
+    single-agent env)."""
     import imageio.v2 as imageio
 
-    from .evaluation import make_env
+    from .evaluation import make_env, policy_step
 
-    envs = [make_env(env_id, {**env_kwargs, "render_mode": "rgb_array"}) for _ in range(2)]
+    envs = [make_env(env_id, {**env_kwargs, "render_mode": "rgb_array"}, marl=m is not None,
+                     marl_kwargs=m) for m in marl_kwargs]
     try:
         pols = [make(e) for make, e in zip((left, right), envs)]
         obs = []
@@ -78,9 +82,9 @@ def side_by_side_gif(env_id, env_kwargs, left, right, seed, path, fps=6, labels=
             for k, (e, p) in enumerate(zip(envs, pols)):
                 if not alive[k]:
                     continue
-                obs[k], _, term, trunc, _ = e.step(p.act(obs[k]))
+                _, obs[k], _, done, _ = policy_step(e, p, obs[k])
                 last[k] = e.render()
-                alive[k] = not (term or trunc)
+                alive[k] = not done
             frames.append(_stack(last, labels))
         imageio.mimsave(path, frames, duration=1.0 / fps, loop=0)
     finally:
@@ -230,6 +234,7 @@ def main(argv=None):
         from .controllers import reference_policies
         from .evaluation import load_run, sb3_policy
 
+        sides = (None, None)
         if a.controller == "feedback":
             refs = json.loads((Path(a.model) / "references.json").read_text())
             env_id, kw = refs["task"], {"bank_seed": a.bank_seed}
@@ -239,8 +244,10 @@ def main(argv=None):
             run = json.loads(file.with_name("run_config.json").read_text())
             env_id, kw = run["env"], {**run["env_kwargs"], "bank_seed": a.bank_seed}
             left = sb3_policy(model, "ppo", normalizer=norm)
+            if run.get("marl"):
+                sides = ({"flat": True, **run["marl_kwargs"]}, None)
         print(side_by_side_gif(env_id, kw, left, lambda env: ConstantZeta(EnvSpec.of(env)),
-                               a.seed, a.out))
+                               a.seed, a.out, marl_kwargs=sides))
 
 
 if __name__ == "__main__":

@@ -135,6 +135,15 @@ def test_side_by_side_gif(tmp_path):
                             lambda env: ConstantZeta(EnvSpec.of(env)), 4, tmp_path / "x.gif")
     frames = iio.imread(path)
     assert frames.shape[0] == 4 and frames.shape[2] >= 2 * 120 + 8
+    # a multi-agent side: the same constant zeta on the parallel env draws the same tissue
+    path = side_by_side_gif("vertex_env/Disturbance-v1", kw,
+                            lambda env: ConstantZeta(EnvSpec.of(env)),
+                            lambda env: ConstantZeta(EnvSpec.of(env)), 4, tmp_path / "m.gif",
+                            marl_kwargs=({"flat": True}, None))
+    frames = iio.imread(path)
+    half = (frames.shape[2] - 8) // 2
+    assert frames.shape[0] == 4
+    np.testing.assert_array_equal(frames[:, :, :half], frames[:, :, half + 8:])
 
 
 def test_patch_response_single_and_multi_agent():
