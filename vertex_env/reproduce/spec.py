@@ -341,12 +341,14 @@ def _setc(p0s, zeta=-0.1):
 
 _PROFILE_POINT = (("P", 3.2, -0.18),)
 
-#: How long the paper preset's long runs (dynamics, profiles) tolerate a cell crossing itself
+#: How long every part of the paper preset tolerates a cell crossing itself
 #: (``RunSpec.crossing_grace``), stepping under ``crossings="allow"`` meanwhile
 #: (``while_crossed``): set A's folds, which no rule undoes, heal by themselves within 1-8
 #: time units that way, but not under the collapse pass (docs/model.md). 20 was fixed before
-#: any run continued under it.
+#: any run continued under it (dynamics and profiles first; setc, zetac, snapshots later, one
+#: rule for the preset).
 PAPER_GRACE = 20.0
+_GRACE = dict(crossing_grace=PAPER_GRACE, while_crossed="allow")
 
 PRESETS = {
     # the paper's sizes, run counts and times; resumable, each part alone with --only
@@ -357,15 +359,13 @@ PRESETS = {
              "(3 runs a point, t = 3e3), 32x32 Fig. 2 (3 sets x 10 runs, t = 4e4)",
         parts=dict(
             profiles=Part("profiles", 64, 20, 1000.0, _PROFILE_POINT, profile_times=(1000.0,),
-                          per_decade=6, figures="Figs. 4, 5b", crossing_grace=PAPER_GRACE,
-                          while_crossed="allow"),
+                          per_decade=6, figures="Figs. 4, 5b", **_GRACE),
             snapshots=Part("snapshots", 32, 1, 1.0e4, None, snapshot_times=(1.0e3, 1.0e4),
-                           figures="Figs. 1b, 1c, 3"),
-            setc=Part("setc", 32, 3, 1.0e4, _setc(SETC_P0), figures="set-C scan"),
+                           figures="Figs. 1b, 1c, 3", **_GRACE),
+            setc=Part("setc", 32, 3, 1.0e4, _setc(SETC_P0), figures="set-C scan", **_GRACE),
             zetac=Part("zetac", 32, 3, 3000.0, _grid(ZETAC_P0, ZETAC_ZETA), per_decade=6,
-                       figures="phase diagram, zeta_c(p0)"),
-            dynamics=Part("dynamics", 32, 10, 4.0e4, None, figures="Figs. 1c, 2",
-                          crossing_grace=PAPER_GRACE, while_crossed="allow"),
+                       figures="phase diagram, zeta_c(p0)", **_GRACE),
+            dynamics=Part("dynamics", 32, 10, 4.0e4, None, figures="Figs. 1c, 2", **_GRACE),
         )),
     # minutes on two cores: the same parts, smaller and shorter
     "quick": dict(
