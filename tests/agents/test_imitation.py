@@ -125,6 +125,7 @@ def test_a_trained_model_demonstrates_what_it_plays(tmp_path):
     """``expert_of`` on a saved single-agent run plays that model's deterministic action on the
     normalised observation; a multi-agent model or another task's model is refused."""
     import json
+    from pathlib import Path
 
     import pytest
     from stable_baselines3 import PPO
@@ -156,5 +157,8 @@ def test_a_trained_model_demonstrates_what_it_plays(tmp_path):
         expert_of(tmp_path, task)
     with pytest.raises(FileNotFoundError):
         expert_of(tmp_path / "nothing", task)
+    from agents.controllers import DisturbanceFeedback  # a references.json: its feedback
+    refs = Path(__file__).parents[2] / "models" / "disturbance" / "references.json"
+    assert isinstance(expert_of(refs, task)(env), DisturbanceFeedback)
     env.close()
     venv.close()
