@@ -99,3 +99,14 @@ def test_a_run_killed_inside_a_crossed_stretch_resumes_to_the_same_result(tmp_pa
     assert resumed["crossings"] == straight["crossings"]
     for key, value in straight["records"].items():
         assert np.array_equal(value, resumed["records"][key], equal_nan=True), key
+
+
+def test_one_grace_for_every_part_of_the_paper_preset():
+    """The paper preset's rule for crossings is one rule: every part steps over a crossing for
+    PAPER_GRACE under "allow"; the other presets stop at the first one."""
+    from vertex_env.reproduce.spec import PAPER_GRACE, PRESETS
+
+    for name, part in PRESETS["paper"]["parts"].items():
+        assert (part.crossing_grace, part.while_crossed) == (PAPER_GRACE, "allow"), name
+    for preset in ("quick", "tiny"):
+        assert all(p.crossing_grace == 0 for p in PRESETS[preset]["parts"].values())
