@@ -335,27 +335,34 @@ def write_csv(results, path):
 
 
 def plot(results, path, title=None):
-    """Bars with 95% intervals, one panel per measure (PNG)."""
+    """Means with 95% intervals, one policy a row and one panel per measure, the policies named
+    once on the left (PNG): a forest plot, readable with long policy names."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     cols = [c for c in _columns(results) if c != "failed"]
-    fig, axes = plt.subplots(1, len(cols), figsize=(3.2 * len(cols), 3.0), squeeze=False)
     names = [r.policy for r in results]
+    rows = np.arange(len(results))[::-1]  # the first policy on top
+    fig, axes = plt.subplots(1, len(cols), figsize=(2.0 + 2.6 * len(cols),
+                                                    0.9 + 0.32 * len(results)),
+                             squeeze=False, sharey=True)
     for ax, c in zip(axes[0], cols):
         m = np.array([r.summary[c][0] for r in results])
         lo = np.array([r.summary[c][1] for r in results])
         hi = np.array([r.summary[c][2] for r in results])
         err = np.nan_to_num(np.stack([m - lo, hi - m]), nan=0.0)
-        ax.bar(range(len(results)), m, yerr=err, capsize=4, color="#8fb3d9", edgecolor="k")
-        ax.set_xticks(range(len(results)), names, rotation=30, ha="right")
-        ax.set_title(c.replace("_", " "))
+        ax.errorbar(m, rows, xerr=err, fmt="o", color="k", ecolor="#4a78b0", capsize=3, ms=4)
+        ax.set_title(c.replace("_", " "), fontsize=9)
+        ax.grid(axis="x", alpha=0.3)
+        ax.tick_params(labelsize=8)
+    axes[0][0].set_yticks(rows, names)
+    axes[0][0].set_ylim(-0.6, len(results) - 0.4)
     if title:
-        fig.suptitle(title, fontsize=10)
+        fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=80)
+    fig.savefig(path, dpi=90)
     plt.close(fig)
     return Path(path)
 
