@@ -265,15 +265,24 @@ def paired_differences(results, reference: str, measure="return") -> dict:
     return out
 
 
+def paired_rows(results, references, measure="return") -> list:
+    """``[(reference, [(policy, Interval), ...]), ...]``: every policy against each of
+    ``references`` (``paired_differences``), a pair of two references once."""
+    out = []
+    for k, ref in enumerate(references):
+        rows = [(name, iv) for name, iv in paired_differences(results, ref, measure).items()
+                if name not in references[:k]]  # else that pair is a row already, reversed
+        out.append((ref, rows))
+    return out
+
+
 def paired_table(results, references, measure="return", digits=2) -> str:
     """Markdown rows ``policy - reference | mean difference [95% CI] | n | above 0`` for every
     policy against each of ``references``."""
     lines = [f"| difference of {measure} (paired by seed) | mean [95% CI] | seeds | CI above 0 |",
              "|---|---|---|---|"]
-    for k, ref in enumerate(references):
-        for name, iv in paired_differences(results, ref, measure).items():
-            if name in references[:k]:
-                continue  # that pair is a row already, the other way round
+    for ref, rows in paired_rows(results, references, measure):
+        for name, iv in rows:
             lines.append(f"| {name} - {ref} | {iv.estimate:.{digits}f} [{iv.low:.{digits}f}, "
                          f"{iv.high:.{digits}f}] | {iv.n} | {'yes' if iv.low > 0 else 'no'} |")
     return "\n".join(lines) + "\n"
@@ -359,6 +368,40 @@ def plot(results, path, title=None):
         ax.tick_params(labelsize=8)
     axes[0][0].set_yticks(rows, names)
     axes[0][0].set_ylim(-0.6, len(results) - 0.4)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_paired(results, references, path, measure="return", title=None):
+    """The rows of ``paired_table`` (``paired_rows``) as a forest plot (PNG): per reference one panel, every other
+    policy's mean paired difference with its 95% interval, a line at 0; intervals above 0 dark,
+    the others grey. The picture of the claims of ``docs/control.md``."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    panels = paired_rows(results, references, measure)
+    n = max(len(rows) for _, rows in panels)
+    fig, axes = plt.subplots(1, len(panels), figsize=(2.4 + 3.0 * len(panels), 0.9 + 0.32 * n),
+                             squeeze=False)
+    for ax, (ref, rows) in zip(axes[0], panels):
+        y = np.arange(len(rows))[::-1]
+        for yy, (name, iv) in zip(y, rows):
+            c = "k" if iv.low > 0 else "#999999"
+            ax.errorbar([iv.estimate], [yy], xerr=[[iv.estimate - iv.low], [iv.high - iv.estimate]],
+                        fmt="o", color=c, ecolor=c, capsize=3, ms=4)
+        ax.axvline(0.0, color="#c0392b", lw=1)
+        ax.set_yticks(y, [name for name, _ in rows], fontsize=8)
+        ax.set_ylim(-0.6, n - 0.4)
+        ax.set_title(f"minus {ref}", fontsize=8)
+        ax.set_xlabel(f"paired difference of {measure}", fontsize=8)
+        ax.tick_params(axis="x", labelsize=8)
+        ax.grid(axis="x", alpha=0.3)
     if title:
         fig.suptitle(title, fontsize=9)
     fig.tight_layout()
@@ -499,6 +542,8 @@ def main(argv=None):
                               "env_kwargs": env_kwargs})
         if others and len(results) > 1:
             (Path(a.out) / "paired.md").write_text(paired_table(results, others))
+            paths["paired"] = plot_paired(results, others, Path(a.out) / "paired.png",
+                                          title=f"{a.env}, seeds {seeds.start}-{seeds.stop - 1}")
         print("wrote", ", ".join(str(v) for v in paths.values()))
     return results
 

@@ -122,6 +122,25 @@ def test_paired_differences_pair_by_seed():
         paired_differences([ra, _result("c", a, range(30))], "c")
 
 
+def test_paired_forest_plot_draws_every_row(tmp_path):
+    """The table's rows and the plot's (``paired_rows``): every policy against each reference, a
+    pair of two references once; the plot is written; an unknown reference is refused."""
+    import matplotlib.image as mpimg
+
+    from agents.evaluation import paired_rows, plot_paired
+
+    seeds = list(range(10))
+    rs = [_result(n, np.arange(10.0) + k, seeds) for k, n in enumerate(("ref", "fb", "m/0"))]
+    rows = paired_rows(rs, ["ref", "fb"])
+    assert [(ref, [n for n, _ in r]) for ref, r in rows] == [("ref", ["fb", "m/0"]),
+                                                            ("fb", ["m/0"])]
+    assert [iv.estimate for _, iv in rows[0][1]] == pytest.approx([1.0, 2.0])
+    path = plot_paired(rs, ["ref", "fb"], tmp_path / "paired.png", title="t")
+    assert mpimg.imread(path).shape[0] > 50
+    with pytest.raises(ValueError, match="no result named"):
+        plot_paired(rs, ["nothing"], tmp_path / "x.png")
+
+
 def test_side_by_side_gif(tmp_path):
     import imageio.v3 as iio
 
