@@ -34,7 +34,8 @@ the mean of the per-seed differences of a measure with its Student-t 95% interva
 ``python -m agents.evaluation --model models/disturbance/seed0 --seeds 3000-3049`` evaluates a
 committed model on any seed range, beside the references its task folder names
 (``references.json``: the best open-loop schedule and the feedback controller, both chosen on
-validation seeds), and prints the paired differences.
+validation seeds), and prints the paired differences (with ``--out``: ``paired.md`` and the
+forest plot ``paired.png``).
 
 Every policy sees the same seeds, so the same initial tissues (``reset(seed=s)``).
 """
