@@ -238,6 +238,9 @@ def main(argv=None):
     refs = a.references or cfg.get("imitation", {}).get("references")
     if refs is None:
         raise SystemExit("give --references: the run was not cloned from one")
+    if Path(refs).suffix != ".json":  # the kinds of sample are the feedback controller's guards
+        raise SystemExit(f"{a.run} was cloned from the model {refs}; the agreement by kind of "
+                         f"sample needs a feedback controller's references.json (--references)")
     marl_kwargs = {k: v for k, v in cfg["marl_kwargs"].items() if k != "flat"}
     out = clone_agreement(model, norm, cfg["env"], {**cfg["env_kwargs"], "bank_seed": a.bank_seed},
                           marl_kwargs, reference_policies(refs)["feedback"], parse_seeds(a.seeds))
