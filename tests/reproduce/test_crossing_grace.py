@@ -110,3 +110,19 @@ def test_one_grace_for_every_part_of_the_paper_preset():
         assert (part.crossing_grace, part.while_crossed) == (PAPER_GRACE, "allow"), name
     for preset in ("quick", "tiny"):
         assert all(p.crossing_grace == 0 for p in PRESETS[preset]["parts"].values())
+
+
+def test_caption_puts_stops_and_stretches_in_one_parenthesis(monkeypatch):
+    """A part with both stopped and graced runs says both in one note, each count once."""
+    from vertex_env.reproduce import figures
+
+    base = dict(part="zetac", preset="paper", size=32, n_runs=210, t_end="3000",
+                core_hours=2.6, command="vertex-env reproduce --paper --only zetac",
+                crossing_grace=20.0, crossed_time=138.0)
+    monkeypatch.setattr(figures, "provenance",
+                        lambda path: {**base, "n_stopped": 8, "n_crossed": 8})
+    assert ("210 runs (8 stopped early on a crossing; 8 went on past crossed cells within a "
+            "grace of 20: 138 time units in all) to t = 3000") in figures.caption_line("x.h5")
+    monkeypatch.setattr(figures, "provenance",
+                        lambda path: {**base, "n_stopped": 0, "n_crossed": 0})
+    assert "32x32, 210 runs to t = 3000;" in figures.caption_line("x.h5")

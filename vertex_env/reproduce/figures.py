@@ -79,11 +79,14 @@ def provenance(path) -> dict:
 def caption_line(path) -> str:
     p = provenance(path)
     runs = f"{p['n_runs']} run{'s' if p['n_runs'] != 1 else ''}"
+    notes = []
     if p["n_stopped"]:
-        runs += f" ({p['n_stopped']} stopped early on a crossing)"
+        notes.append(f"{p['n_stopped']} stopped early on a crossing")
     if p["n_crossed"]:
-        runs += (f" ({p['n_crossed']} went on past crossed cells within a grace of "
-                 f"{p['crossing_grace']:g}: {p['crossed_time']:.0f} time units in all)")
+        notes.append(f"{p['n_crossed']} went on past crossed cells within a grace of "
+                     f"{p['crossing_grace']:g}: {p['crossed_time']:.0f} time units in all")
+    if notes:
+        runs += f" ({'; '.join(notes)})"
     return (f"{p['size']}x{p['size']}, {runs} to t = {p['t_end']}; measured cost "
             f"{p['core_hours']:.3g} core-hours; rerun: {p['command']}")
 
