@@ -62,8 +62,10 @@ def test_ppo_several_seeds_native_vec_env_then_evaluate_and_resume(tmp_path):
     model, norm, path = ev.load_run(out / "seed0")
     assert path.name == "best_model.zip" and norm is not None and norm.obs_rms.count > 100
     results = ev.main(["--model", str(out / "seed0"), "--episodes", "2", "--bank-seed", "2",
-                       "--baselines", "constant"])
+                       "--baselines", "constant", "--out", str(tmp_path / "eval")])
     assert [r.policy for r in results] == ["constant", "ppo/seed0"]  # run folder / seed
+    assert "| ppo/seed0 - constant |" in (tmp_path / "eval" / "paired.md").read_text()
+    assert (tmp_path / "eval" / "paired.png").stat().st_size > 0
     other = tmp_path / "refs.json"  # references of another task are refused, not mixed in
     other.write_text(json.dumps({"task": "vertex_env/Disturbance-v1", "open_loop": "uniform(+0.00)"}))
     with pytest.raises(SystemExit, match="references of vertex_env/Disturbance-v1"):
