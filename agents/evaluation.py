@@ -378,9 +378,9 @@ def plot(results, path, title=None):
 
 
 def plot_paired(results, references, path, measure="return", title=None):
-    """The rows of ``paired_table`` (``paired_rows``) as a forest plot (PNG): per reference one panel, every other
-    policy's mean paired difference with its 95% interval, a line at 0; intervals above 0 dark,
-    the others grey. The picture of the claims of ``docs/control.md``."""
+    """The rows of ``paired_table`` (``paired_rows``) as a forest plot (PNG): per reference one
+    panel, every other policy's mean paired difference with its 95% interval, a line at 0;
+    intervals above 0 dark, the others grey. The picture of the claims of ``docs/control.md``."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -394,8 +394,9 @@ def plot_paired(results, references, path, measure="return", title=None):
         y = np.arange(len(rows))[::-1]
         for yy, (name, iv) in zip(y, rows):
             c = "k" if iv.low > 0 else "#999999"
-            ax.errorbar([iv.estimate], [yy], xerr=[[iv.estimate - iv.low], [iv.high - iv.estimate]],
-                        fmt="o", color=c, ecolor=c, capsize=3, ms=4)
+            err = [[iv.estimate - iv.low], [iv.high - iv.estimate]]
+            ax.errorbar([iv.estimate], [yy], xerr=err, fmt="o", color=c, ecolor=c, capsize=3,
+                        ms=4)
         ax.axvline(0.0, color="#c0392b", lw=1)
         ax.set_yticks(y, [name for name, _ in rows], fontsize=8)
         ax.set_ylim(-0.6, n - 0.4)
