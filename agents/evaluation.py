@@ -344,14 +344,32 @@ def write_csv(results, path):
     return path
 
 
-def plot(results, path, title=None):
-    """Means with 95% intervals, one policy a row and one panel per measure, the policies named
-    once on the left (PNG): a forest plot, readable with long policy names."""
+def _pyplot():
+    """``matplotlib.pyplot`` on the Agg backend unless one was chosen (files, no display)."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def _save(fig, path, title=None):
+    """Title, lay out, write (PNG) and close ``fig``; returns the path."""
+    import matplotlib.pyplot as plt
+
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot(results, path, title=None):
+    """Means with 95% intervals, one policy a row and one panel per measure, the policies named
+    once on the left (PNG): a forest plot, readable with long policy names."""
+    plt = _pyplot()
     cols = [c for c in _columns(results) if c != "failed"]
     names = [r.policy for r in results]
     rows = np.arange(len(results))[::-1]  # the first policy on top
@@ -369,23 +387,14 @@ def plot(results, path, title=None):
         ax.tick_params(labelsize=8)
     axes[0][0].set_yticks(rows, names)
     axes[0][0].set_ylim(-0.6, len(results) - 0.4)
-    if title:
-        fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path, title)
 
 
 def plot_paired(results, references, path, measure="return", title=None):
     """The rows of ``paired_table`` (``paired_rows``) as a forest plot (PNG): per reference one
     panel, every other policy's mean paired difference with its 95% interval, a line at 0;
     intervals above 0 dark, the others grey. The picture of the claims of ``docs/control.md``."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     panels = paired_rows(results, references, measure)
     n = max(len(rows) for _, rows in panels)
     fig, axes = plt.subplots(1, len(panels), figsize=(2.4 + 3.0 * len(panels), 0.9 + 0.32 * n),
@@ -404,12 +413,7 @@ def plot_paired(results, references, path, measure="return", title=None):
         ax.set_xlabel(f"paired difference of {measure}", fontsize=8)
         ax.tick_params(axis="x", labelsize=8)
         ax.grid(axis="x", alpha=0.3)
-    if title:
-        fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path, title)
 
 
 def write_report(results, out_dir, title=None, meta=None) -> dict:
