@@ -6,8 +6,16 @@
 * ``evaluation``: run policies on a task over N seeds; mean and 95% interval of the return, final
   S and defect distance; Markdown / CSV table and plot (``python -m agents.evaluation``).
 """
-from .baselines import (BASELINES, ConstantZeta, EnvSpec, FeedbackController, Policy, RandomZeta,
-                        SB3Policy, make_policy)
+from .baselines import (
+    BASELINES,
+    ConstantZeta,
+    EnvSpec,
+    FeedbackController,
+    Policy,
+    RandomZeta,
+    SB3Policy,
+    make_policy,
+)
 
 _EVALUATION = ("Result", "compare", "evaluate", "markdown_table", "mean_ci", "write_report")
 

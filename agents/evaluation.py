@@ -52,7 +52,6 @@ from pathlib import Path
 import numpy as np
 
 import vertex_env  # noqa: F401  (registers the ids)
-
 from vertex_env.stats import mean_ci as stats_mean_ci
 from vertex_env.stats import student_t_quantile
 

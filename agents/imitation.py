@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import numpy as np
 
-
 CHANGE = 0.5  # action units: a command that moves by more than this is a change (a guard on)
 
 

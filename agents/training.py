@@ -35,8 +35,7 @@ from pathlib import Path
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
-from stable_baselines3.common.vec_env import (DummyVecEnv, SubprocVecEnv, VecMonitor,
-                                              VecNormalize)
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
 
 from vertex_env.envs import factory
 

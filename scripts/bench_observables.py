@@ -8,8 +8,8 @@ import time
 
 import numpy as np
 
-from vertex_env import Scene, Simulation
 import vertex_env.observables as ob
+from vertex_env import Scene, Simulation
 
 
 def per_call(f, n=50, repeats=7):

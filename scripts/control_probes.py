@@ -64,8 +64,8 @@ def patch(seeds=range(8)):
 
 
 def oracle(seeds=range(20), delays=(0, 3)):
-    from agents.evaluation import make_env, run_episode
     from agents.baselines import EnvSpec, Policy
+    from agents.evaluation import make_env, run_episode
 
     env = make_env("vertex_env/Disturbance-v1", {"bank_seed": 0})
 

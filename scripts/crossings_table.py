@@ -23,8 +23,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 GRID_P0 = (3.2, 3.6, 3.8)
 GRID_ZETA = (-0.5, -0.3, -0.18, 0.3, 0.5)
 

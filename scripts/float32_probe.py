@@ -1,10 +1,15 @@
 """Would float32 pay? The junction pass (the most memory-bound pass) on float32 copies of
 positions, edges and lengths against float64, at 64x64 and 128x128: time and length error.
 The evidence behind "Precision (float32): not offered" in the README."""
-import time, numpy as np
+import time
+
+import numpy as np
+
 from vertex_env import Scene, Simulation
 from vertex_env import geometry as GM
 from vertex_env import parameters as P
+
+
 def tm(f, *a, n=50):
     f(*a); ts=[]
     for r in range(7):

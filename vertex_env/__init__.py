@@ -15,11 +15,11 @@ from ._numba_cache import configure as _configure_numba_cache
 
 _configure_numba_cache()
 
+from . import registration as _registration  # noqa: E402
+from .io import CheckpointError  # noqa: E402
+from .mesh import InvalidTilingError, TopologyError  # noqa: E402
 from .scene import Scene, SceneError  # noqa: E402
 from .simulation import Energy, KernelState, NumericalInstabilityError, Simulation  # noqa: E402
-from .mesh import InvalidTilingError, TopologyError  # noqa: E402
-from .io import CheckpointError  # noqa: E402
-from . import registration as _registration  # noqa: E402
 
 _registration.register_when_gymnasium_loads()
 

@@ -9,6 +9,7 @@ eigenvector, or ``(0, 0)`` for a cell whose two eigenvalues are equal
 from collections import namedtuple
 
 import numpy as np
+
 from vertex_env._jit import inline_kernel, kernel, out_of_line
 
 from .mesh.halfedge import COUNTER_EVENTS, EVENT_RESOLVE

@@ -27,8 +27,8 @@ from . import t1
 from .effects import CALL_T1_SCAN, SHAPE_TENSION, shape_tension
 from .effects.compose import cell_terms, junction_pushes
 from .geometry import cell_geometry, cells_geometry, junction_block, junction_geometry
-from .motion import finish_euler, move_tensions, move_vertices
 from .mesh.halfedge import COUNTER_HOLDS
+from .motion import finish_euler, move_tensions, move_vertices
 from .parameters import COLLAPSE, CROSSINGS, DT, L0, OK
 from .t1 import insert_by_length, scan_candidates
 

@@ -11,6 +11,7 @@ half to even, so the image of ``-d`` is minus that of ``d``); wrapping is ``x - 
 in ``[0, L)`` up to rounding (a tiny negative ``x`` can give ``L`` itself).
 """
 import numpy as np
+
 from vertex_env._jit import inline_kernel
 
 

@@ -31,6 +31,7 @@ import numpy as np
 from .mesh.cells import cell_table
 from .periodic import image_offset, wrap
 
+
 def _pick_backend():
     """Use Agg when there is no display and nobody chose a backend (a no-op otherwise)."""
     import matplotlib

@@ -12,10 +12,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .effects import PARAMETERS, PAPER_EFFECTS, REGISTRY, flags_for
+from . import parameters as P
+from .effects import PAPER_EFFECTS, PARAMETERS, REGISTRY, flags_for
 from .integrators import INTEGRATORS
 from .mesh.build import HEX_SIDE
-from . import parameters as P
 
 DTYPES = ("float64",)
 

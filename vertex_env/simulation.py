@@ -11,18 +11,27 @@ from pathlib import Path
 
 import numba
 import numpy as np
+
 from . import parameters as P
-from .effects import REGISTRY, T1
+from .effects.compose import energies
 from .geometry import MAX_SIDES, allocate_geometry
 from .mesh.build import from_polygons, hexagonal_lattice
 from .mesh.cells import cell_table
 from .mesh.check import check_tissue
+from .mesh.halfedge import (
+    COUNTER_EVENTS,
+    COUNTER_HOLDS,
+    COUNTER_STEP,
+    EVENT_COLUMNS,
+    EVENT_MERGE,
+    Tissue,
+    copy_tissue,
+    vertex_degree,
+    wrap_vertices,
+)
 from .periodic import wrap
-from .mesh.halfedge import (COUNTER_EVENTS, COUNTER_HOLDS, COUNTER_STEP, EVENT_COLUMNS,
-                            EVENT_MERGE, Tissue, copy_tissue, vertex_degree, wrap_vertices)
 from .scene import Scene
 from .stepper import advance, allocate_work, state_rates
-from .effects.compose import energies
 
 Energy = namedtuple("Energy", ["passive", "line_tension", "total"])
 Energy.__doc__ = "e_VM, sum_j gamma_j l_j, and their sum (the paper's Fig. 1c energy)."
@@ -418,8 +427,13 @@ class Simulation:
     @property
     def effect_calls(self) -> dict:
         """How many times each effect was evaluated (shows that disabled effects cost nothing)."""
-        from .effects import (CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSION,
-                              CALL_T1_SCAN)
+        from .effects import (
+            CALL_AREA,
+            CALL_DIRECTORS,
+            CALL_PERIMETER,
+            CALL_SHAPE_TENSION,
+            CALL_T1_SCAN,
+        )
 
         c = self._work.calls
         return {"area": int(c[CALL_AREA]), "perimeter": int(c[CALL_PERIMETER]),

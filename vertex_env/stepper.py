@@ -24,18 +24,29 @@ allows crossings (``Scene.crossings``), a call then checks that every cell is a 
 from collections import namedtuple
 
 import numpy as np
+
 from vertex_env._jit import inline_kernel, kernel
 
 from .effects import N_CALL_COUNTERS, NEED_SHAPE, SHAPE_TENSION, T1
 from .geometry import rebuild_cell_row, refresh_after_events, refresh_fan_rows
 from .integrators import ADAPTIVE, EULER, MAX_STAGES, adaptive_update, fixed_rk_update
-from .motion import NEEDS_WRAP, copy_state
-from .parallel import MAX_CHUNKS
-from .passes import euler_update, evaluate_rates, first_non_finite_tension, geometry, t1_apply
 from .mesh.halfedge import COUNTER_EVENTS, COUNTER_STEP, wrap_vertices
 from .mesh.simplicity import self_intersecting_cells
-from .parameters import (ALLOW, BAD_TENSION, BAD_TOPOLOGY, CROSSING, CROSSINGS, INTEGRATOR_SHIFT,
-                         LOG_FULL, MAX_EDGE, OK, TOO_MANY_SIDES)
+from .motion import NEEDS_WRAP, copy_state
+from .parallel import MAX_CHUNKS
+from .parameters import (
+    ALLOW,
+    BAD_TENSION,
+    BAD_TOPOLOGY,
+    CROSSING,
+    CROSSINGS,
+    INTEGRATOR_SHIFT,
+    LOG_FULL,
+    MAX_EDGE,
+    OK,
+    TOO_MANY_SIDES,
+)
+from .passes import euler_update, evaluate_rates, first_non_finite_tension, geometry, t1_apply
 
 WORK_FIELDS = ("force", "half_force", "tension_rate", "cell_terms", "pos_prev",
                "tension_prev", "saved", "status", "candidates", "touched", "calls", "stage_pos",

@@ -20,6 +20,7 @@ gain a junction on resolution). Every event is appended to ``tissue.events``.
 Positions move only at merge (midpoint) and resolution (+-l'/2).
 """
 import numpy as np
+
 from vertex_env._jit import inline_kernel, kernel
 
 from .effects import CALL_T1_SCAN

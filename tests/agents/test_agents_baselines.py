@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 
 import vertex_env
-from agents import (ConstantZeta, EnvSpec, FeedbackController, RandomZeta, compare,
-                    make_policy)
+from agents import ConstantZeta, EnvSpec, FeedbackController, RandomZeta, compare, make_policy
 
 SMALL = dict(nx=8, ny=8, episode_steps=4)
 

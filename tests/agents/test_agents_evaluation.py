@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from agents import evaluation as ev
 from agents import Policy, evaluate
+from agents import evaluation as ev
 
 SMALL = dict(nx=8, ny=8, episode_steps=3)
 

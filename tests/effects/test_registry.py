@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from vertex_env import Scene
-from vertex_env.effects import EFFECTS, PARAMETERS, REGISTRY, Parameter
-from vertex_env.effects import compose
+from vertex_env.effects import EFFECTS, PARAMETERS, REGISTRY, Parameter, compose
 from vertex_env.scene import SceneError
 
 

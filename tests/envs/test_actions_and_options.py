@@ -1,11 +1,10 @@
 """Bad actions and bad options are refused with clear errors."""
 import numpy as np
 import pytest
+from conftest import make
 
 from vertex_env import SceneError
 from vertex_env.envs import ConfigError
-
-from conftest import make
 
 
 @pytest.fixture

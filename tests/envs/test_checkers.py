@@ -12,10 +12,9 @@ Warnings left, and why:
 import warnings
 
 import pytest
+from conftest import IDS, make
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
-
-from conftest import IDS, make
 
 SB3_DICT_ADVISORIES = ("unconventional shape", "is an image but its `dtype`",
                        "is an image but the upper and lower bounds",

@@ -4,13 +4,12 @@ import pickle
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import actions, assert_same_obs, make
 
 import vertex_env
 from vertex_env import Scene, Simulation
 from vertex_env.envs import ENV_IDS, NematicEnv
 from vertex_env.observables import nematic_order
-
-from conftest import IDS, actions, assert_same_obs, make
 
 
 def test_ids_registered_on_import_and_by_module_prefix():

@@ -3,10 +3,9 @@ import json
 
 import numpy as np
 import pytest
+from conftest import make
 
 from vertex_env import NumericalInstabilityError, Simulation
-
-from conftest import make
 
 # dt = 0.5 is far above the stable step: the core raises NumericalInstabilityError within a few
 # control steps (an inverted cell at t = 4.5 for this tissue)

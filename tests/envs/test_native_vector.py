@@ -4,13 +4,12 @@
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import SMALL_V1, V1_IDS, same
 from gymnasium.vector import AutoresetMode
 
 import vertex_env  # noqa: F401
 from vertex_env.envs import ConfigError
 from vertex_env.envs.native_vector import VertexVectorEnv
-
-from conftest import SMALL_V1, V1_IDS, same
 
 MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP]
 

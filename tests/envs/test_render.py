@@ -2,10 +2,9 @@
 
 import numpy as np
 import pytest
+from conftest import make
 
 from vertex_env.envs.render import fill_polygons
-
-from conftest import make
 
 
 def test_rgb_array_frame(env_id):

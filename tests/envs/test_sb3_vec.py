@@ -4,12 +4,11 @@ reset_infos, seeds."""
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import SMALL_V1, V1_IDS, same
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import vertex_env  # noqa: F401
 from vertex_env.envs.sb3 import SB3VecEnv, make_sb3_vec_env
-
-from conftest import SMALL_V1, V1_IDS, same
 
 
 @pytest.mark.parametrize("flat", [True, False])

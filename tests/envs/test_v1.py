@@ -8,15 +8,14 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import make_v1, same
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from test_checkers import SB3_DICT_ADVISORIES
 
 import vertex_env
 from vertex_env import observables as obs_
 from vertex_env.envs import ConfigError
-
-from conftest import make_v1, same
-from test_checkers import SB3_DICT_ADVISORIES
 
 
 def _bins(points, box, shape):

@@ -6,9 +6,9 @@ import zipfile
 
 import numpy as np
 import pytest
+from helpers import ACTIVE, assert_same_state, degrees, scene, step_until
 
 from vertex_env import CheckpointError, Simulation
-from helpers import ACTIVE, assert_same_state, degrees, scene, step_until
 
 
 def _sim_mid_hold(seed=3, hold_phase=0):

@@ -7,7 +7,7 @@ from pettingzoo.test import api_test, parallel_api_test
 
 import vertex_env
 from vertex_env.envs import ConfigError
-from vertex_env.marl import VertexParallelEnv, nematic_v0, defect_placement_v0
+from vertex_env.marl import VertexParallelEnv, defect_placement_v0, nematic_v0
 
 TASKS = ("vertex_env/Nematic-v0", "vertex_env/NematicDirected-v0",
          "vertex_env/DefectPlacement-v0")

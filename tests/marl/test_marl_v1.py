@@ -8,8 +8,8 @@ import pytest
 from pettingzoo.test import api_test, parallel_api_test
 
 import vertex_env
-from vertex_env.periodic import minimum_image
 from vertex_env.marl import VertexParallelEnvV1, defect_placement_v1, local, nematic_v1
+from vertex_env.periodic import minimum_image
 
 TASKS = ("vertex_env/Nematic-v1", "vertex_env/NematicDirected-v1",
          "vertex_env/DefectPlacement-v1")

@@ -5,10 +5,10 @@ import re
 
 import numpy as np
 import pytest
-
-from vertex_env import InvalidTilingError, NumericalInstabilityError, Scene, Simulation
-from vertex_env.mesh.build import HEX_SIDE, hexagonal_lattice
 from helpers import brick_tiling, collapse_edge, degrees, min_image, sides
+
+from vertex_env import InvalidTilingError, Scene, Simulation
+from vertex_env.mesh.build import HEX_SIDE, hexagonal_lattice
 
 SCENE = Scene(nx=4, ny=4)
 

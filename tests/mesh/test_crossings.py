@@ -6,13 +6,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import edges, shorten_junction
 
 from vertex_env import NumericalInstabilityError, Scene, Simulation
 from vertex_env.mesh import TopologyError
 from vertex_env.mesh.build import hexagonal_lattice
 from vertex_env.mesh.simplicity import crossing_cells
-
-from helpers import edges, shorten_junction
 
 L0 = 0.01
 J_TEST = 5  # a junction of the 4 x 4 lattice; nothing special about it

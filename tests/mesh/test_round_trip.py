@@ -2,10 +2,9 @@
 call leaves (four-fold holds included) give, through ``from_cells``, the same tissue: positions,
 cells and forces (with the tensions carried over junction by junction)."""
 import numpy as np
+from helpers import n_holds
 
 from vertex_env import NumericalInstabilityError, Scene, Simulation
-
-from helpers import n_holds
 
 
 def _carry_tensions(src, dst):

@@ -7,11 +7,21 @@ observations, and the call after that resolves it.
 """
 import numpy as np
 import pytest
+from helpers import (
+    cell_centre,
+    degrees,
+    edges,
+    hex_with_short_junction,
+    lengths,
+    min_image,
+    n_holds,
+    shared_junctions,
+    shorten_junction,
+    sides,
+)
 
 from vertex_env import Scene, Simulation
 from vertex_env.mesh.build import hexagonal_lattice
-from helpers import (cell_centre, degrees, edges, hex_with_short_junction, lengths, n_holds,
-                     shared_junctions, shorten_junction, sides, min_image)
 
 L0, L_NEW = 0.01, 0.001
 J_TEST = 5  # a junction of the 4 x 4 lattice; nothing special about it

@@ -1,6 +1,7 @@
 """The exact fine-grained charge sums to zero on the torus; the paper's finder need not."""
 import numpy as np
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from vertex_env import Scene, Simulation
 from vertex_env.mesh.halfedge import COUNTER_HOLDS

@@ -1,12 +1,17 @@
 """The paper's defect finder on synthetic director fields with known defects."""
 import numpy as np
 import pytest
+from obs_fields import torus_distance, torus_field, zeros_of_torus_field
 
 from vertex_env import Scene, Simulation
-from vertex_env.observables import (clear_cache, defect_table, defects, ring_charges,
-                                    tables_for, total_charge)
-
-from obs_fields import torus_distance, torus_field, zeros_of_torus_field
+from vertex_env.observables import (
+    clear_cache,
+    defect_table,
+    defects,
+    ring_charges,
+    tables_for,
+    total_charge,
+)
 
 X0, Y0 = 5.3, 4.1  # a generic point, not on a vertex or a cell centre
 

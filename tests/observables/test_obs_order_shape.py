@@ -1,13 +1,20 @@
 """Nematic order, shape index, elongation, side fractions, T1 counts."""
 import numpy as np
 import pytest
+from helpers import ACTIVE, degrees
 
 from vertex_env import Scene, Simulation
 from vertex_env.mesh import hexagonal_lattice
 from vertex_env.mesh.build import HEX_SIDE
-from vertex_env.observables import (elongation, mean_shape_index, nematic_order, shape_index,
-                                    side_fractions, t1_count, t1_rate)
-from helpers import ACTIVE, degrees
+from vertex_env.observables import (
+    elongation,
+    mean_shape_index,
+    nematic_order,
+    shape_index,
+    side_fractions,
+    t1_count,
+    t1_rate,
+)
 
 
 def _stretched(nx, ny, factor):

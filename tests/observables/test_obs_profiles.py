@@ -1,11 +1,10 @@
 """Profiles around +1 defects: normalisation, pooling and the angle-tension correlation."""
 import numpy as np
 import pytest
+from obs_fields import torus_field
 
 from vertex_env import Scene, Simulation
 from vertex_env.observables import Defect, DefectProfiles, defect_profiles, defects
-
-from obs_fields import torus_field
 
 
 def _defect_at(x, y):

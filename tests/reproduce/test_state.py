@@ -8,8 +8,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from vertex_env.io import array_digest
-from vertex_env.io import CheckpointError
+from vertex_env.io import CheckpointError, array_digest
 from vertex_env.reproduce import record, spec, state
 
 RUN = spec.make_run("A", 0, nx=8, ny=8, p0=3.6, zeta=-0.3, t_end=5.0, snapshot_times=(2.0, 5.0),

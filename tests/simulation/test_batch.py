@@ -2,8 +2,8 @@
 import numpy as np
 
 import vertex_env as ve
-from vertex_env.mesh.simplicity import crossing_cells
 from vertex_env.batch import SimulationBatch
+from vertex_env.mesh.simplicity import crossing_cells
 
 
 def test_batch_matches_separate_simulations():

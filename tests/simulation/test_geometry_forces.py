@@ -6,9 +6,9 @@ Error measure: max |F - F_fd| / max |F_fd| over all live vertex coordinates, ste
 """
 import numpy as np
 import pytest
+from helpers import ACTIVE, compact_tiling, degrees, fd_forces, n_holds, relative_error, scene
 
 from vertex_env import Simulation
-from helpers import (ACTIVE, degrees, fd_forces, n_holds, relative_error, scene, compact_tiling)
 
 TOL = 1e-6
 H = 1e-6

@@ -4,10 +4,19 @@ import time
 
 import numpy as np
 import pytest
+from helpers import (
+    ACTIVE,
+    assert_same_state,
+    compact_tiling,
+    degrees,
+    importable,
+    n_events,
+    n_holds,
+    scene,
+    step_until,
+)
 
 from vertex_env import Simulation, TopologyError
-from helpers import (ACTIVE, assert_same_state, compact_tiling, degrees, importable, n_events,
-                     n_holds, scene, step_until)
 
 
 # ---------------------------------------------------------------------------- invariants

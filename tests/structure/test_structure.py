@@ -3,7 +3,6 @@ reading another module's underscore names. Each allowlist below holds what lives
 this branch did not own (the core kernels, envs/, marl/, agents/, reproduce/); when a fix
 lands, its entry must go (a stale entry fails the test), so the lists only shrink."""
 import pytest
-
 from package_graph import cycles, import_graph, private_uses
 
 # Import edges that close a cycle (none since threads became a layer above the physics:

@@ -21,11 +21,29 @@ import time
 from pathlib import Path
 
 from .common import fit_order, position_error, tension_error, warm_up
-from .long import (MEMBER_COLUMNS, OBSERVABLES, SUMMARY_COLUMNS, Setting, recommend,
-                   run_ensembles, run_member, summarise)
-from .short import (ORDER_COLUMNS, SHORT_COLUMNS, WINDOW_COLUMNS, Window, convergence_orders,
-                    paper_window, probe, run_window, short_horizon, smooth_window,
-                    stretched_tiling)
+from .long import (
+    MEMBER_COLUMNS,
+    OBSERVABLES,
+    SUMMARY_COLUMNS,
+    Setting,
+    recommend,
+    run_ensembles,
+    run_member,
+    summarise,
+)
+from .short import (
+    ORDER_COLUMNS,
+    SHORT_COLUMNS,
+    WINDOW_COLUMNS,
+    Window,
+    convergence_orders,
+    paper_window,
+    probe,
+    run_window,
+    short_horizon,
+    smooth_window,
+    stretched_tiling,
+)
 from .stability import LIMIT_COLUMNS, TRIAL_COLUMNS, largest_stable_step, stability_study, trial
 
 PARTS = ("short", "long", "stability")

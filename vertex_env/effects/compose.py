@@ -9,10 +9,20 @@ with the tension rate of the coupling (zero without it).
 
 from vertex_env._jit import inline_kernel, kernel
 
-from ..parameters import MAX_EDGE
 from ..geometry import compute_geometry
-from . import (AREA, CALL_AREA, CALL_DIRECTORS, CALL_PERIMETER, CALL_SHAPE_TENSION, EFFECTS,
-               NEED_SHAPE, PERIMETER, SHAPE_TENSION, shape_tension)
+from ..parameters import MAX_EDGE
+from . import (
+    AREA,
+    CALL_AREA,
+    CALL_DIRECTORS,
+    CALL_PERIMETER,
+    CALL_SHAPE_TENSION,
+    EFFECTS,
+    NEED_SHAPE,
+    PERIMETER,
+    SHAPE_TENSION,
+    shape_tension,
+)
 
 # the registry as (bit, kernel) pairs; the kernels below that iterate them are generated from
 # these at import (``_unrolled``): one ``if flags & bit`` block per effect, as hand-written code

@@ -28,8 +28,8 @@ env), ``sb3`` (an SB3 ``VecEnv`` over it), ``factory`` (the one way to build any
 ``zeta`` (the action -> zeta map), ``config`` (options and their checks), ``render`` (frames),
 ``vector`` (``BatchedVectorEnv``: ``SyncVectorEnv`` with the tissues batched, for any env).
 """
-from .config import ConfigError
 from .base import VertexEnv
+from .config import ConfigError
 from .defect_placement import DefectPlacementEnv
 from .disturbance import DisturbanceEnvV1, TwoDisturbancesEnvV1
 from .nematic import NematicEnv

@@ -21,8 +21,15 @@ from gymnasium import spaces
 
 from ..observables import nematic_order
 from ..simulation import NumericalInstabilityError, Simulation
-from .config import (COMMON_RULES, SPACE_KEYS, ConfigError, build_scene, flat_layout,
-                     merge_config, whole_steps)
+from .config import (
+    COMMON_RULES,
+    SPACE_KEYS,
+    ConfigError,
+    build_scene,
+    flat_layout,
+    merge_config,
+    whole_steps,
+)
 
 MAX_CHARGE = 2.0  # charges in the defect table are clipped to [-2, 2]
 DEFECT_COLUMNS = ("charge", "x", "y", "alignment")

@@ -19,6 +19,7 @@ placement term.
 """
 import numpy as np
 from numba import prange
+
 from vertex_env._jit import kernel, parallel_kernel
 
 from ..observables.defects import pseudo_angle, ring_winding

@@ -38,6 +38,7 @@ Layouts (the ``CI_*``, ``CF_*``, ``OUT_*`` and ``R_*`` names index the arrays):
 """
 import numpy as np
 from numba import prange
+
 from vertex_env._jit import inline_kernel, kernel, parallel_kernel
 
 from ..geometry import compute_geometry

@@ -33,8 +33,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .config import ConfigError
-from .engine import StepEngine
 from .disturbance import DisturbanceEnvV1, TwoDisturbancesEnvV1
+from .engine import StepEngine
 from .v1 import DefectPlacementEnvV1, NematicEnvV1, VertexEnvV1, info_row
 
 

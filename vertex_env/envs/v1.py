@@ -34,8 +34,18 @@ import numpy as np
 from gymnasium import spaces
 
 from . import measure as M
-from .config import (COMMON_RULES, ConfigError, build_scene, check_bool, check_choice,
-                     check_float, check_int, check_pair, merge_config, whole_steps)
+from .config import (
+    COMMON_RULES,
+    ConfigError,
+    build_scene,
+    check_bool,
+    check_choice,
+    check_float,
+    check_int,
+    check_pair,
+    merge_config,
+    whole_steps,
+)
 from .engine import StepEngine, flat_layout
 from .zeta import ZetaMap
 

@@ -72,8 +72,12 @@ class BatchedVectorEnv(SyncVectorEnv):
 
 
 def _safe_steps():
-    from gymnasium.wrappers import (OrderEnforcing, PassiveEnvChecker, RecordEpisodeStatistics,
-                                    TimeLimit)
+    from gymnasium.wrappers import (
+        OrderEnforcing,
+        PassiveEnvChecker,
+        RecordEpisodeStatistics,
+        TimeLimit,
+    )
 
     return {gym.Wrapper.step, gym.ObservationWrapper.step, gym.RewardWrapper.step,
             TimeLimit.step, OrderEnforcing.step, PassiveEnvChecker.step,

@@ -7,8 +7,15 @@ import math
 
 import numpy as np
 
-from .halfedge import (COUNTER_FREE_J, COUNTER_FREE_V, Tissue, allocate, ccw_next, vertex_degree,
-                       wrap_vertices)
+from .halfedge import (
+    COUNTER_FREE_J,
+    COUNTER_FREE_V,
+    Tissue,
+    allocate,
+    ccw_next,
+    vertex_degree,
+    wrap_vertices,
+)
 
 HEX_SIDE = math.sqrt(2.0 / (3.0 * math.sqrt(3.0)))  # side of a regular hexagon of area 1
 

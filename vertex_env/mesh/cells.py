@@ -7,6 +7,7 @@ built from the half-edge arrays as they are, so it is right for any tissue, even
 hand.
 """
 import numpy as np
+
 from vertex_env._jit import kernel
 
 

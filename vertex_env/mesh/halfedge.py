@@ -45,6 +45,7 @@ Rotation around a vertex: the outgoing half-edge after ``h`` counter-clockwise i
 from collections import namedtuple
 
 import numpy as np
+
 from vertex_env._jit import inline_kernel, kernel
 
 COUNTER_STEP, COUNTER_EVENTS, COUNTER_FREE_V, COUNTER_FREE_J, COUNTER_HOLDS = range(5)

@@ -11,6 +11,7 @@ vectors), so it needs no position look-ups: convex cells (most of them) cost one
 corners, the others a test of every pair of edges.
 """
 import numpy as np
+
 from vertex_env._jit import kernel
 
 

@@ -10,10 +10,18 @@ Cells: A, B share the collapsing junction (they lose contact), C, D sit at its t
 gain a junction on resolution).
 """
 import numpy as np
+
 from vertex_env._jit import kernel
 
-from .halfedge import (COUNTER_EVENTS, COUNTER_FREE_J, COUNTER_FREE_V, EVENT_MERGE, EVENT_RESOLVE,
-                       ccw_next, edge_vector)
+from .halfedge import (
+    COUNTER_EVENTS,
+    COUNTER_FREE_J,
+    COUNTER_FREE_V,
+    EVENT_MERGE,
+    EVENT_RESOLVE,
+    ccw_next,
+    edge_vector,
+)
 
 
 @kernel

@@ -5,15 +5,29 @@ Every function takes a ``Simulation`` and runs compiled kernels on its raw array
 tables are cached per connectivity, so each can be called every control step of an episode.
 Results depend on the state alone, never on earlier calls (``tests/observables`` checks it).
 """
-from .defects import (DEFECT_DTYPE, Defect, defect_table, defects, fine_charges, ring_charges,
-                      total_charge)
+from .defects import (
+                      DEFECT_DTYPE,
+                      Defect,
+                      defect_table,
+                      defects,
+                      fine_charges,
+                      ring_charges,
+                      total_charge,
+)
 from .fields import director_angles
 from .flicker import undone_fraction, undone_mask
 from .msd import MSDRecorder
 from .order import nematic_order
 from .profiles import DefectProfiles, Profiles, defect_profiles
-from .shape import (elongation, mean_shape_index, shape_index, side_fractions, sides, t1_count,
-                    t1_rate)
+from .shape import (
+                      elongation,
+                      mean_shape_index,
+                      shape_index,
+                      side_fractions,
+                      sides,
+                      t1_count,
+                      t1_rate,
+)
 from .topology import clear_cache, tables_for
 
 __all__ = [

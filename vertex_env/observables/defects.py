@@ -55,6 +55,7 @@ but leaves the total over them, and the zero sum, unchanged.
 from collections import namedtuple
 
 import numpy as np
+
 from vertex_env._jit import inline_kernel, kernel
 
 from ..periodic import min_image_1d, min_image_scaled_1d, wrap_1d

@@ -6,6 +6,7 @@ test the defect finder apart from the mechanics, may be given as angles (NaN = n
 geometry's nematic pairs ``(cos 2psi, sin 2psi)`` with ``(0, 0)`` = none.
 """
 import numpy as np
+
 from vertex_env._jit import inline_kernel, kernel
 
 INV_PI = 1.0 / np.pi

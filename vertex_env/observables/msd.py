@@ -7,6 +7,7 @@ previous record. This is exact as long as no centre moves by half a box side or 
 records: record after every run chunk (a chunk of t = 1 moves cells by far less).
 """
 import numpy as np
+
 from vertex_env._jit import kernel
 
 from ..periodic import min_image_1d

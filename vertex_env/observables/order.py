@@ -4,6 +4,7 @@ With unit nematics n_c = (cos 2psi_c, sin 2psi_c), cos 2 beta_{c,c'} = n_c . n_c
 trigonometry. Pairs with a director-less cell are left out (docs/model.md); S is NaN if none is left.
 """
 import numpy as np
+
 from vertex_env._jit import inline_kernel, kernel
 
 from .fields import director_angles

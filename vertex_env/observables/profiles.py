@@ -19,10 +19,10 @@ and accumulators from separate processes can be merged.
 from collections import namedtuple
 
 import numpy as np
+
 from vertex_env._jit import kernel
 
 from ..periodic import min_image_1d
-
 from .defects import defects as find_defects
 from .topology import tables_for
 

@@ -15,6 +15,7 @@ only to save work (its results are the same whatever order it finds there).
 from collections import OrderedDict, namedtuple
 
 import numpy as np
+
 from vertex_env._jit import kernel
 
 from ..mesh.cells import cell_table

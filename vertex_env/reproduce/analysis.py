@@ -15,6 +15,7 @@ from ..observables.profiles import DefectProfiles, correlation_from_moments
 from ..stats import mean_ci, student_t_quantile
 from .store import crossed_stretches_of, read_runs
 
+
 def t95(n: int) -> float:
     """The 97.5 % quantile of Student's t with n - 1 degrees of freedom (NaN for n < 2): the
     half-width of a 95 % interval of a mean of n values is t95(n) * standard error."""

@@ -321,7 +321,7 @@ def dynamics_claims(path) -> list:
                  and min(msd[a][0], msd[c][0]) > 1.0 else "**no**",
                  f"more than half the runs of {a} and of {c} end with |<e^2i\u03c8>| > "
                  f"{GLOBAL_ORDER:g} and <= 1 +1 defect, and their mean MSD > 1 (a cell area)"))
-    rows.append((f"... and their motion is then for the most part arrested", REPRO, at3,
+    rows.append(("... and their motion is then for the most part arrested", REPRO, at3,
                  "MSD log-log slope over the last decade " + "; ".join(slope_text(x)
                                                                        for x in (a, c)),
                  "yes" if arrested(a) and arrested(c) else "**no**",

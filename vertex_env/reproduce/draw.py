@@ -9,6 +9,7 @@ Junctions are drawn from their stored exact edge vectors.
 from __future__ import annotations
 
 import numpy as np
+
 from ..plotting import periodic_copies
 
 
@@ -47,7 +48,7 @@ def draw_snapshot(ax, snap, *, color_by=None, show_tensions=False, show_director
     Returns the mappable of the cell colours (or None).
     """
     from matplotlib.collections import LineCollection, PolyCollection
-    from matplotlib.colors import ListedColormap, TwoSlopeNorm
+    from matplotlib.colors import TwoSlopeNorm
 
     box = np.asarray(snap["box"], float)
     window = (0.0, box[0], 0.0, box[1]) if zoom is None else tuple(float(z) for z in zoom)

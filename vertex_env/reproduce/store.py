@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .record import (CHARGES, DERIVED, N_SIDES_MAX, PROFILE_FIELDS, RECORDS, SNAPSHOT_FIELDS)
+from .record import CHARGES, DERIVED, N_SIDES_MAX, PROFILE_FIELDS, RECORDS, SNAPSHOT_FIELDS
 from .spec import RunSet, RunSpec
 
 FORMAT = "vertex_env-reproduce"
