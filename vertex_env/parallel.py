@@ -29,7 +29,7 @@ from .effects.compose import cell_terms, junction_pushes
 from .geometry import cell_geometry, cells_geometry, junction_block, junction_geometry
 from .mesh.halfedge import COUNTER_HOLDS
 from .motion import finish_euler, move_tensions, move_vertices
-from .parameters import COLLAPSE, CROSSINGS, DT, L0, OK
+from .parameters import COLLAPSE, CROSSINGS, DT, L0, OK, REPAIR
 from .t1 import insert_by_length, scan_candidates
 
 MAX_CHUNKS = 256  # size of Work.chunk_counts
@@ -228,6 +228,11 @@ def t1_apply(tissue, geom, work, params, flags, pos, chunks):
         changes = t1.resolve_due(tissue, geom, work, params, flags, pos)
         if changes < 0:
             return -1
+    if params[CROSSINGS] == REPAIR:
+        repaired = t1.repair_inversions(tissue, geom, work, params, flags, pos)
+        if repaired < 0:
+            return -1
+        changes += repaired
     work.calls[CALL_T1_SCAN] += 1
     n = scan_chunks(tissue.junction_alive, geom.length, tissue.prev_length, params[L0],
                     work.chunk_candidates, work.chunk_counts, work.candidates,

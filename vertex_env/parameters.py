@@ -10,8 +10,8 @@ DT, K_P, P0, TAU, L0, HOLD, L_NEW, MAX_EDGE, TOLERANCE, CROSSINGS, ZETA = range(
 N_PARAMS = 11  # a new effect's parameters take slots from N_PARAMS up
 
 # params[CROSSINGS]: the scene's crossing policy (Scene.crossings)
-ALLOW, RAISE, COLLAPSE = 0.0, 1.0, 2.0
-CROSSING_POLICIES = {"allow": ALLOW, "raise": RAISE, "collapse": COLLAPSE}
+ALLOW, RAISE, COLLAPSE, REPAIR = 0.0, 1.0, 2.0, 3.0
+CROSSING_POLICIES = {"allow": ALLOW, "raise": RAISE, "collapse": COLLAPSE, "repair": REPAIR}
 
 # status codes returned by the step loop
 OK = 0

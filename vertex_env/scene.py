@@ -44,15 +44,18 @@ class Scene:
         crossings: what happens to cells that are no longer simple polygons. Under every
             policy the T1 rule collapses a junction shorter than ``l0`` that has turned inside
             out (it shrank through zero, or folded over a neighbour, within one step).
-            ``"raise"`` (default, the paper's rule and nothing more): at the end of every
-            compiled call (each ``run``/``step``, and every ``Simulation.chunk_steps`` steps) a
-            crossing stops the run with ``NumericalInstabilityError`` naming the cells.
-            ``"collapse"``: every step also collapses the shortest junction of any vertex
-            whose edges have turned round (a corner swept through zero angle), whatever its
-            length (a pass over every vertex, 13-17% of a step), then checks like ``"raise"``;
-            the paper's scene at 64x64 needs it (under ``"raise"`` 12 of 13 runs stopped on a
-            fold before t = 1000; ``vertex-env reproduce`` uses it). ``"allow"``: neither; the
-            state may then be no tiling (``Simulation.check`` says so).
+            ``"repair"`` (default): every step also gives a T1 at once to a junction longer
+            than ``l0`` (up to ``10 l0``) that has turned inside out, resolved at ``1.5 l0``
+            so it is not merged again at once (``t1.repair_inversions``); logged and counted
+            (``Simulation.repair_events``), about 1 in 7,000 T1s in the paper's scene at
+            32x32. Then it checks like ``"raise"``. ``"raise"`` (the paper's rule and nothing
+            more): at the end of every compiled call (each ``run``/``step``, and every
+            ``Simulation.chunk_steps`` steps) a crossing stops the run with
+            ``NumericalInstabilityError`` naming the cells; set A at 32x32 stopped so in 4 of
+            5 runs before t = 5000. ``"collapse"``: every step collapses the shortest junction
+            of any vertex whose edges have turned round, whatever its length (a pass over
+            every vertex), then checks like ``"raise"``. ``"allow"``: no check; the state may
+            then be no tiling (``Simulation.check`` says so).
     """
 
     nx: int = 32
@@ -72,7 +75,7 @@ class Scene:
     tolerance: float = 1e-6
     dtype: str = "float64"
     threads: int = 1
-    crossings: str = "raise"
+    crossings: str = "repair"
     # a field for each parameter an effect declares that has none above (a new effect's):
     # ``vertex_env.effects.PARAMETERS`` gives its name, default and range
     for _p in PARAMETERS:

@@ -24,6 +24,7 @@ from .mesh.halfedge import (
     COUNTER_STEP,
     EVENT_COLUMNS,
     EVENT_MERGE,
+    EVENT_REPAIR,
     Tissue,
     copy_tissue,
     vertex_degree,
@@ -38,6 +39,17 @@ Energy.__doc__ = "e_VM, sum_j gamma_j l_j, and their sum (the paper's Fig. 1c en
 
 T1_DTYPE = np.dtype([("time", "f8"), ("vertex", "i8"), ("cells_lost", "i8", (2,)),
                      ("cells_gained", "i8", (2,)), ("junction", "i8")])
+
+
+def _t1_records(ev: np.ndarray) -> np.ndarray:
+    """Rows of the topology log (merges) as ``T1_DTYPE`` records."""
+    out = np.zeros(len(ev), T1_DTYPE)
+    out["time"] = ev[:, 0]
+    out["vertex"] = ev[:, 2]
+    out["cells_lost"] = ev[:, 3:5]
+    out["cells_gained"] = ev[:, 5:7]
+    out["junction"] = ev[:, 7]
+    return out
 
 
 class NumericalInstabilityError(RuntimeError):
@@ -399,16 +411,10 @@ class Simulation:
 
     @property
     def t1_events(self) -> np.ndarray:
-        """One record per T1 (at its merge): time, vertex, cells_lost, cells_gained, junction."""
+        """One record per T1 (at its merge): time, vertex, cells_lost, cells_gained, junction;
+        the crossing repairs (``repair_events``) among them, since a repair is a T1."""
         ev = self.topology_events
-        ev = ev[ev[:, 1] == EVENT_MERGE]
-        out = np.zeros(len(ev), T1_DTYPE)
-        out["time"] = ev[:, 0]
-        out["vertex"] = ev[:, 2]
-        out["cells_lost"] = ev[:, 3:5]
-        out["cells_gained"] = ev[:, 5:7]
-        out["junction"] = ev[:, 7]
-        return out
+        return _t1_records(ev[(ev[:, 1] == EVENT_MERGE) | (ev[:, 1] == EVENT_REPAIR)])
 
     @property
     def t1_count(self) -> int:
@@ -420,9 +426,23 @@ class Simulation:
         if counted > len(self._events):  # the log was replaced (restore, load): count afresh
             counted, total = 0, 0
         for chunk in self._events[counted:]:
-            total += int(np.count_nonzero(chunk[:, 1] == EVENT_MERGE))
+            total += int(np.count_nonzero((chunk[:, 1] == EVENT_MERGE)
+                                          | (chunk[:, 1] == EVENT_REPAIR)))
         self._t1_tally = (len(self._events), total)
         return total
+
+    @property
+    def repair_events(self) -> np.ndarray:
+        """The crossing repairs so far (``Scene.crossings="repair"``, ``t1.repair_inversions``),
+        as ``t1_events`` records: each a T1 made at once, the moment a junction longer than
+        ``l0`` turned inside out."""
+        ev = self.topology_events
+        return _t1_records(ev[ev[:, 1] == EVENT_REPAIR])
+
+    @property
+    def repair_count(self) -> int:
+        """Number of crossing repairs so far (each also counted in ``t1_count``)."""
+        return int(np.count_nonzero(self.topology_events[:, 1] == EVENT_REPAIR))
 
     @property
     def effect_calls(self) -> dict:

@@ -18,6 +18,16 @@ geometry of the new positions):
 Cells: A, B share the collapsing junction (they lose contact), C, D sit at its two ends (they
 gain a junction on resolution). Every event is appended to ``tissue.events``.
 Positions move only at merge (midpoint) and resolution (+-l'/2).
+
+Crossing repair (``Scene.crossings = "repair"``, the default): before step 2, every junction
+at least ``l0`` but shorter than ``REPAIR_WATCH * l0`` whose end has turned inside out within the
+step (``junction_inverted``: the short junction passed through zero length, or folded over its
+neighbour, and came out longer than ``l0``, so the paper's rule never sees it) gets a T1 at once:
+merged and resolved in the same step into a junction of length ``REPAIR_LENGTH * l0`` (longer
+than ``l0``, so it is no candidate at the next step; l' < l0 would be merged again at once).
+It undoes the crossing where it forms. The merge is logged with kind ``EVENT_REPAIR``, its
+resolution as any other. A repair that touches a four-fold vertex, a vertex changed this step or
+a three-sided cell waits for the next step, like a T1 candidate.
 """
 import numpy as np
 
@@ -26,9 +36,21 @@ from vertex_env._jit import inline_kernel, kernel
 from .effects import CALL_T1_SCAN
 from .effects.compose import after_merge, after_resolve
 from .geometry import drop_merged_sides, refresh_around_vertex
-from .mesh.halfedge import COUNTER_HOLDS, COUNTER_STEP, ccw_next, edge_vector
+from .mesh.halfedge import (
+    COUNTER_EVENTS,
+    COUNTER_HOLDS,
+    COUNTER_STEP,
+    EVENT_REPAIR,
+    ccw_next,
+    edge_vector,
+)
 from .mesh.topology import merge, resolve
-from .parameters import COLLAPSE, CROSSINGS, DT, HOLD, L0, L_NEW, MAX_EDGE
+from .parameters import COLLAPSE, CROSSINGS, DT, HOLD, L0, L_NEW, MAX_EDGE, REPAIR
+
+# the crossing repair: junctions shorter than REPAIR_WATCH * l0 are tested for inversion; a
+# repair resolves into a junction of REPAIR_LENGTH * l0 (Chaste resolves its T1s at 1.5 l0)
+REPAIR_WATCH = 10.0
+REPAIR_LENGTH = 1.5
 
 
 @kernel
@@ -249,6 +271,86 @@ def start_hold(tissue, v, hold_time):
 
 
 @kernel
+def vertex_folded(tissue, edge, v):
+    """``fan_reversed`` from the fresh edge vectors: for a three-fold vertex the cheap test (a
+    proper fan has at most one reflex gap, so at least two left turns; a reversed one, whose
+    gaps add up to two turns, at most one), for a four-fold one ``fan_reversed`` itself."""
+    ha = tissue.vertex_he[v]
+    hb = ccw_next(tissue, ha)
+    hc = ccw_next(tissue, hb)
+    if ccw_next(tissue, hc) != ha:
+        return fan_reversed(tissue, v)
+    ax, ay = out_vector(edge, ha)
+    bx, by = out_vector(edge, hb)
+    cx, cy = out_vector(edge, hc)
+    left = 0
+    if ax * by - ay * bx > 0.0:
+        left += 1
+    if bx * cy - by * cx > 0.0:
+        left += 1
+    if cx * ay - cy * ax > 0.0:
+        left += 1
+    return left < 2
+
+
+@kernel
+def scan_inversions(alive, lengths, low, high, cand, tissue, edge):
+    """Live junctions with ``low <= length < high`` that have turned inside out at an end
+    (``vertex_folded`` at either end), into ``cand`` sorted by length. Returns the count."""
+    n = np.int64(0)
+    for j in range(alive.shape[0]):
+        if alive[j] == 0:
+            continue
+        length = lengths[j]
+        if low <= length < high and (vertex_folded(tissue, edge, tissue.he_origin[2 * j]) or
+                                     vertex_folded(tissue, edge, tissue.he_origin[2 * j + 1])):
+            insert_by_length(cand, n, j, lengths)
+            n += 1
+    return n
+
+
+@inline_kernel
+def repair_inversions(tissue, geom, work, params, flags, pos):
+    """The crossing repair (module docstring): a T1 at once, merge and resolution, of every
+    junction of ``scan_inversions``, shortest first. Returns the number of topology changes
+    (two per repair), or -1."""
+    l0 = params[L0]
+    cand = work.candidates
+    n = scan_inversions(tissue.junction_alive, geom.length, l0, REPAIR_WATCH * l0, cand,
+                        tissue, geom.edge)
+    if n == 0:
+        return 0
+    step = tissue.counters[COUNTER_STEP]
+    touched = work.touched
+    changes = 0
+    for m in range(n):
+        j = cand[m]
+        if not candidate_ok(tissue, geom, touched, step, j):
+            continue
+        drop_merged_sides(tissue, geom, j)
+        row = tissue.counters[COUNTER_EVENTS]
+        v = merge(tissue, j)
+        if row < tissue.events.shape[0]:
+            tissue.events[row, 1] = EVENT_REPAIR
+        tissue.prev_length[j] = 0.0
+        after_merge(tissue, params, flags, j)
+        k = resolve(tissue, v, tissue.vertex_he[v], REPAIR_LENGTH * l0)
+        if k < 0:
+            return -1
+        tissue.prev_length[k] = REPAIR_LENGTH * l0
+        geom.sides[tissue.he_cell[2 * k]] += 1  # cells C and D gained the new junction
+        geom.sides[tissue.he_cell[2 * k + 1]] += 1
+        after_resolve(tissue, params, flags, k)
+        w = tissue.he_origin[2 * k + 1]
+        touched[v] = step
+        touched[w] = step
+        refresh_around_vertex(tissue, pos, geom, v, params[MAX_EDGE])
+        refresh_around_vertex(tissue, pos, geom, w, params[MAX_EDGE])
+        changes += 2
+    return changes
+
+
+@kernel
 def apply(tissue, geom, work, params, flags, pos):
     """One T1 phase at the current time (serial); returns the number of topology changes, or
     -1. The threaded phase (``parallel.t1_apply``) runs the same three steps.
@@ -263,6 +365,11 @@ def apply(tissue, geom, work, params, flags, pos):
         changes = resolve_due(tissue, geom, work, params, flags, pos)
         if changes < 0:
             return -1
+    if params[CROSSINGS] == REPAIR:
+        repaired = repair_inversions(tissue, geom, work, params, flags, pos)
+        if repaired < 0:
+            return -1
+        changes += repaired
     work.calls[CALL_T1_SCAN] += 1
     n = scan_candidates(tissue.junction_alive, geom.length, tissue.prev_length, params[L0],
                         work.candidates, tissue, 0)

@@ -36,8 +36,10 @@ Cells (``nc`` rows): ``cell_he[c]`` one half-edge of the cell; ``zeta[c]`` its a
 Book-keeping: ``box`` (Lx, Ly); ``clock`` = [t, next step of the adaptive scheme]; ``counters`` int64 = [step, n_events,
 n_free_vertices, n_free_junctions, n_holds]; ``free_vertices`` / ``free_junctions`` the free
 slots (first ``counters[2]`` / ``counters[3]`` entries); ``holds`` the four-fold vertices
-(first ``counters[4]`` entries); ``events[k, :]`` the T1 log = (time, kind 1 merge / 2 resolve,
-vertex, cell A, cell B, cell C, cell D, junction) where A, B lose contact and C, D gain it.
+(first ``counters[4]`` entries); ``events[k, :]`` the T1 log = (time, kind 1 merge / 2 resolve /
+3 repair merge, vertex, cell A, cell B, cell C, cell D, junction) where A, B lose contact and C, D
+gain it. A crossing repair (``t1.repair_inversions``) logs kind 3 and, at once, its resolution
+(kind 2).
 
 Rotation around a vertex: the outgoing half-edge after ``h`` counter-clockwise is
 ``twin(prev(h))``; the cell ``he_cell[h]`` fills the sector from ``h`` to that one.
@@ -49,7 +51,7 @@ import numpy as np
 from vertex_env._jit import inline_kernel, kernel
 
 COUNTER_STEP, COUNTER_EVENTS, COUNTER_FREE_V, COUNTER_FREE_J, COUNTER_HOLDS = range(5)
-EVENT_MERGE, EVENT_RESOLVE = 1, 2
+EVENT_MERGE, EVENT_RESOLVE, EVENT_REPAIR = 1, 2, 3
 EVENT_COLUMNS = ("time", "kind", "vertex", "cell_a", "cell_b", "cell_c", "cell_d", "junction")
 
 TISSUE_FIELDS = (
