@@ -15,7 +15,8 @@ def load(path):
 
 def main(folder):
     folder = Path(folder)
-    runs = {p.stem.replace("crossings_", ""): load(p) for p in sorted(folder.glob("crossings_*.csv"))}
+    runs = {p.stem.replace("crossings_", ""): load(p)
+            for p in sorted(folder.glob("crossings_*.csv"))}
     keys = sorted({(float(r["p0"]), float(r["zeta"])) for rows in runs.values() for r in rows})
 
     def pick(tag, key, field):
