@@ -1,6 +1,6 @@
 """The optional Ray RLlib route: PPO with two env runners on a local Ray instance, single- and
 multi-agent, for a tiny task (skipped when ray[rllib] is not installed)."""
-import json
+import math
 import os
 
 import pytest
@@ -29,7 +29,19 @@ def test_ppo_with_two_env_runners(local_ray, marl):
     env_config = {**TINY, "max_episode_steps": 4}
     results = rllib.train("vertex_env/Nematic-v1", iterations=1, env_config=env_config,
                           marl=marl, env_runners=2, train_batch=64, minibatch=32, epochs=1)
-    runners = results[0]["env_runners"]
-    assert runners["num_env_steps_sampled_lifetime"] >= 64
-    assert "episode_return_mean" in runners  # episodes ended (the horizon truncates them)
-    json.dumps(str(results[0]))
+    from ray.rllib.utils import metrics as M
+
+    (result,) = results
+    assert result["training_iteration"] == 1
+    runners = result[M.ENV_RUNNER_RESULTS]
+    assert runners[M.NUM_ENV_STEPS_SAMPLED_LIFETIME] >= 64
+    # episodes ended (the horizon of 4 steps truncates them) and their returns are numbers
+    assert runners[M.NUM_EPISODES] > 0
+    assert 0 < runners[M.EPISODE_LEN_MEAN] <= env_config["max_episode_steps"]
+    low, mean, high = (runners[k] for k in (M.EPISODE_RETURN_MIN, M.EPISODE_RETURN_MEAN,
+                                             M.EPISODE_RETURN_MAX))
+    assert all(math.isfinite(x) for x in (low, mean, high)) and low <= mean <= high
+    # the learner updated its module (the shared policy with marl) on a finite loss
+    losses = [m["total_loss"] for m in result[M.LEARNER_RESULTS].values()
+              if isinstance(m, dict) and "total_loss" in m]
+    assert losses and all(math.isfinite(float(x)) for x in losses)
