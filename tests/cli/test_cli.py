@@ -98,20 +98,69 @@ def test_polygons_are_the_cells_unwrapped(small_sim):
         assert p.mean(axis=0) == pytest.approx(centres[c], abs=1e-9)
 
 
+def _shoelace(xy):
+    x, y = xy[:, 0], xy[:, 1]
+    return 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+
+
 @pytest.mark.parametrize("kwargs", [
     {},
     {"color_by": "area", "show_tensions": True},
-    {"color_by": "sides", "defects": [(1.0, 1.0, 1.0), (2.0, 3.0, -1.0)], "zoom": (-2, 3, -2, 3)},
+    {"color_by": "sides", "defects": [(1.0, 1.0, 1.0), (2.0, 2.5, -1.0)], "zoom": (-2, 3, -2, 3)},
     {"color_by": "shape_index", "show_directors": False, "director_length": 0.4},
 ])
 def test_plot_tissue_returns_a_figure(small_sim, kwargs):
-    import matplotlib.figure
+    """The figure's axes hold the cells (every cell, in the whole box), cover the box or the
+    zoom window, colour the cells when asked, and draw directors, tensions and defects exactly
+    when asked."""
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection, PathCollection, PolyCollection
 
     fig = plot_tissue(small_sim, **kwargs)
-    assert isinstance(fig, matplotlib.figure.Figure)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
+    try:
+        ax = fig.axes[0]
+        box = small_sim.box
+        x0, x1, y0, y1 = kwargs.get("zoom", (0.0, box[0], 0.0, box[1]))
+        assert ax.get_xlim() == pytest.approx((x0, x1))
+        assert ax.get_ylim() == pytest.approx((y0, y1))
+        (cells,) = [c for c in ax.collections if isinstance(c, PolyCollection)]
+        polys = [p.vertices for p in cells.get_paths()]
+        geom = small_sim.geometry()
+        nc = len(geom.area)
+        for p in polys:  # every polygon drawn is a cell, and overlaps the window
+            assert np.min(np.abs(geom.area - abs(_shoelace(p)))) < 1e-9
+            assert p[:, 0].max() > x0 and p[:, 0].min() < x1
+            assert p[:, 1].max() > y0 and p[:, 1].min() < y1
+        if "zoom" not in kwargs:  # one polygon (at least) per cell: every area is drawn
+            assert len(polys) >= nc
+            drawn = np.array([abs(_shoelace(p)) for p in polys])
+            assert all(np.min(np.abs(drawn - a)) < 1e-9 for a in geom.area)
+        values = cells.get_array()
+        if "color_by" in kwargs:
+            assert values is not None and len(values) == len(polys)
+            if kwargs["color_by"] == "sides":
+                assert set(np.asarray(values).tolist()) <= set(range(3, 13))
+        else:
+            assert values is None
+        lines = [c for c in ax.collections if isinstance(c, LineCollection)]
+        tensions = [c for c in lines if c.get_array() is not None]
+        directors = [c for c in lines if c.get_array() is None]
+        assert len(tensions) == int(kwargs.get("show_tensions", False))
+        if tensions:
+            alive = int(np.count_nonzero(np.asarray(small_sim.tissue.junction_alive) == 1))
+            assert len(tensions[0].get_segments()) >= alive
+        assert len(directors) == int(kwargs.get("show_directors", True))
+        if directors:
+            segs = np.array(directors[0].get_segments())
+            length = np.hypot(*(segs[:, 1] - segs[:, 0]).T)
+            assert len(segs) > 0 and np.all(length <= 1.0 + 1e-12)  # elongation, capped at 1
+        marks = [c for c in ax.collections if isinstance(c, PathCollection)]
+        expected = [(x, y) for x, y, _ in kwargs.get("defects", [])]
+        drawn = sorted(tuple(map(float, xy)) for m in marks for xy in m.get_offsets())
+        assert np.array(drawn).reshape(-1, 2) == pytest.approx(np.array(sorted(expected))
+                                                               .reshape(-1, 2))
+    finally:
+        plt.close(fig)
 
 
 def test_plot_tissue_per_cell_array_and_errors(small_sim, tmp_path):
