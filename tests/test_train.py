@@ -40,6 +40,21 @@ def _check_seed(out, result, algo, steps):
     assert np.load(out / "evaluations.npz")["results"].shape[1] == 2  # 2 validation episodes
 
 
+def _check_png(path, inches, dpi):
+    """``path`` is a PNG that matplotlib reads back, of the figure's size in pixels (one panel:
+    one reference, one policy), and not blank: it has ink (dark pixels) on a light background."""
+    import matplotlib.image
+
+    with open(path, "rb") as f:
+        assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+    img = matplotlib.image.imread(path)
+    assert img.ndim == 3 and img.shape[2] in (3, 4)
+    assert abs(img.shape[1] - inches[0] * dpi) <= 2 and abs(img.shape[0] - inches[1] * dpi) <= 2
+    grey = img[..., :3].mean(axis=2)
+    assert np.median(grey) > 0.9  # mostly white background
+    assert 0.001 < np.mean(grey < 0.5) < 0.5  # text, markers and the line at 0
+
+
 def test_ppo_several_seeds_native_vec_env_then_evaluate_and_resume(tmp_path):
     out = tmp_path / "ppo"
     hyper = json.dumps({"n_steps": 16, "batch_size": 64})
@@ -65,9 +80,10 @@ def test_ppo_several_seeds_native_vec_env_then_evaluate_and_resume(tmp_path):
                        "--baselines", "constant", "--out", str(tmp_path / "eval")])
     assert [r.policy for r in results] == ["constant", "ppo/seed0"]  # run folder / seed
     assert "| ppo/seed0 - constant |" in (tmp_path / "eval" / "paired.md").read_text()
-    assert (tmp_path / "eval" / "paired.png").stat().st_size > 0
+    _check_png(tmp_path / "eval" / "paired.png", inches=(2.4 + 3.0, 0.9 + 0.32), dpi=90)
     other = tmp_path / "refs.json"  # references of another task are refused, not mixed in
-    other.write_text(json.dumps({"task": "vertex_env/Disturbance-v1", "open_loop": "uniform(+0.00)"}))
+    other.write_text(json.dumps({"task": "vertex_env/Disturbance-v1",
+                                 "open_loop": "uniform(+0.00)"}))
     with pytest.raises(SystemExit, match="references of vertex_env/Disturbance-v1"):
         ev.main(["--model", str(out / "seed0"), "--episodes", "1", "--references", str(other)])
 
@@ -145,8 +161,8 @@ def test_ppo_multi_agent_v1(tmp_path):
     kw = {"warmup": 5.0, "bank_size": 4, "control_interval": 0.5, "nx": 8, "ny": 8,
           "max_episode_steps": 4}
     assert [r.policy for r in results] == ["best open-loop uniform(+0.50)", "marl/seed0"]
-    alone = ev.evaluate(lambda env: OpenLoop(EnvSpec.of(env), uniform(0.5)), "vertex_env/Nematic-v1",
-                        {**kw, "flat": True}, range(5, 7))
+    alone = ev.evaluate(lambda env: OpenLoop(EnvSpec.of(env), uniform(0.5)),
+                        "vertex_env/Nematic-v1", {**kw, "flat": True}, range(5, 7))
     assert [e["return"] for e in results[0].episodes] == [e["return"] for e in alone.episodes]
 
     # a single-agent and a multi-agent model in one command: each runs on its own route
