@@ -15,8 +15,9 @@ machine. Each env runner builds its own envs, so the banks of start states are m
 from each node's cache) once per node.
 
 ``register()`` registers every task id with Ray's env registry under its Gymnasium id (single
-agent, flat observations, the action flattened to one vector) and under ``<id>/marl`` (the PettingZoo parallel env through RLlib's
-``ParallelPettingZooEnv``). ``ppo_config(...)`` is the ``PPOConfig`` this module trains with.
+agent, flat observations, the action flattened to one vector) and under ``<id>/marl`` (the
+PettingZoo parallel env through RLlib's ``ParallelPettingZooEnv``). ``ppo_config(...)`` is the
+``PPOConfig`` this module trains with.
 """
 from __future__ import annotations
 
@@ -121,9 +122,10 @@ def main(argv=None):
                     epochs=a.epochs, seed=a.seed)
     for k, r in enumerate(results):
         runners = r.get("env_runners", {})
+        steps = r.get("num_env_steps_sampled_lifetime",
+                      runners.get("num_env_steps_sampled_lifetime"))
         print(f"iteration {k + 1}: episode return mean "
-              f"{runners.get('episode_return_mean', float('nan')):.3f}, env steps "
-              f"{r.get('num_env_steps_sampled_lifetime', runners.get('num_env_steps_sampled_lifetime'))}")
+              f"{runners.get('episode_return_mean', float('nan')):.3f}, env steps {steps}")
     return results
 
 

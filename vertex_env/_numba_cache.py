@@ -2,8 +2,9 @@
 
 Numba's on-disk cache is invalidated only when the file that holds the cached function changes,
 not when a function it calls (in another module) changes. To never run a stale kernel we point
-numba at a cache folder keyed by a hash of every source file of this package that holds kernels. This module must be
-imported before any kernel module, which ``vertex_env/__init__.py`` does. A user-set
+numba at a cache folder keyed by a hash of every source file of this package that holds
+kernels. This module must be imported before any kernel module, which ``vertex_env/__init__.py``
+does. A user-set
 ``NUMBA_CACHE_DIR`` is respected as it is.
 """
 import hashlib

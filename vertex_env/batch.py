@@ -63,7 +63,8 @@ class SimulationBatch:
 
     @classmethod
     def from_scene(cls, scene: Scene, n: int, seeds=None) -> "SimulationBatch":
-        """``n`` replicas of ``scene`` with seeds ``scene.seed, scene.seed + 1, ...`` (or ``seeds``)."""
+        """``n`` replicas of ``scene`` with seeds ``scene.seed, scene.seed + 1, ...`` (or
+        ``seeds``)."""
         seeds = list(range(scene.seed, scene.seed + n)) if seeds is None else list(seeds)
         return cls(Simulation(scene.replace(seed=int(s))) for s in seeds)
 

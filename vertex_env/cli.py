@@ -3,8 +3,10 @@
 ``vertex-env run``    one rollout of a scene built from flags; writes a checkpoint, a picture of the
                       tissue with directors, the energy against time (PNG and CSV) and a summary.
 ``vertex-env bench``  steps per second against tissue size for a passive and the full paper scene.
-``vertex-env accuracy`` accuracy against cost of the time schemes and steps (``vertex_env.accuracy``).
-``vertex-env reproduce``  the paper's ensembles, HDF5 records and figures (``vertex_env.reproduce``).
+``vertex-env accuracy`` accuracy against cost of the time schemes and steps
+                      (``vertex_env.accuracy``).
+``vertex-env reproduce``  the paper's ensembles, HDF5 records and figures
+                      (``vertex_env.reproduce``).
 
 Both are plain functions of an argument list (``main(["run", "--quick"])``), so tests call them
 in-process.
@@ -287,9 +289,10 @@ def cmd_bench(args) -> int:
         trows = bench.bench_threads(sizes=args.thread_sizes, threads=args.threads,
                                     repeats=args.repeats, seconds=args.seconds,
                                     warmup_steps=args.warmup,
-                                    progress=lambda r: print(f"  {r.nx}x{r.nx} threads {r.threads}: "
-                                                             f"{r.wall_steps_per_s:,.0f} steps/s",
-                                                             file=sys.stderr, flush=True))
+                                    progress=lambda r: print(
+                                        f"  {r.nx}x{r.nx} threads {r.threads}: "
+                                        f"{r.wall_steps_per_s:,.0f} steps/s",
+                                        file=sys.stderr, flush=True))
         print()
         print(bench.format_threads(trows))
     if args.batch:
@@ -305,9 +308,9 @@ def cmd_bench(args) -> int:
         print("vertex-env bench: no vector-env table: it needs gymnasium (the [envs] extra)",
               file=sys.stderr)
     elif args.vector:
-        print(f"vertex-env bench: vector envs of {args.vector} Nematic-v0 envs of {args.batch_size}x"
-              f"{args.batch_size}, SyncVectorEnv against BatchedVectorEnv", file=sys.stderr,
-              flush=True)
+        print(f"vertex-env bench: vector envs of {args.vector} Nematic-v0 envs of "
+              f"{args.batch_size}x{args.batch_size}, SyncVectorEnv against BatchedVectorEnv",
+              file=sys.stderr, flush=True)
         vrows = bench.bench_vector_env(envs=args.vector, nx=args.batch_size,
                                        observe_defects=False,
                                        progress=lambda r: print(f"  B = {r.envs}: ratio "

@@ -31,14 +31,16 @@ order, padded with -1 (-2 in column 0: more than four, walk the fan), kept up to
 cell table, for the threaded force gather."""
 
 ISOTROPY_TOLERANCE = 1e-12
-MAX_SIDES = 32  # capacity of a cell-table row; a cell with more sides stops the run (TOO_MANY_SIDES)
+# capacity of a cell-table row; a cell with more sides stops the run (TOO_MANY_SIDES)
+MAX_SIDES = 32
 
 
 def allocate_geometry(nv: int, nj: int, nc: int) -> Geometry:
     return Geometry(
         edge=np.zeros((nj, 2)), length=np.zeros(nj), area=np.zeros(nc), perimeter=np.zeros(nc),
         centre=np.zeros((nc, 2)), sides=np.zeros(nc, np.int64),
-        cell_edges=np.full((nc, MAX_SIDES), -1, np.int32), gyration=np.zeros((nc, 3)), director=np.zeros((nc, 2)),
+        cell_edges=np.full((nc, MAX_SIDES), -1, np.int32), gyration=np.zeros((nc, 3)),
+        director=np.zeros((nc, 2)),
         elongation=np.zeros(nc), diag=np.zeros(2, np.int64),
         all_cells=np.arange(nc, dtype=np.int64), changed_cells=np.zeros(nc, np.int64),
         vertex_fans=np.full((nv, 4), -1, np.int64),

@@ -81,7 +81,8 @@ def read_checkpoint(path) -> Checkpoint:
         with np.load(path, allow_pickle=False) as data:
             arrays = {name: data[name] for name in data.files}
     except Exception as exc:  # zipfile and numpy raise many kinds on damaged files
-        raise CheckpointError(f"{path}: not a readable checkpoint (truncated or corrupted): {exc}") from exc
+        raise CheckpointError(
+            f"{path}: not a readable checkpoint (truncated or corrupted): {exc}") from exc
     if "meta" not in arrays or "checksum" not in arrays:
         raise CheckpointError(f"{path}: not a vertex_env checkpoint (no metadata)")
     try:
@@ -91,7 +92,8 @@ def read_checkpoint(path) -> Checkpoint:
     if not isinstance(meta, dict):
         raise CheckpointError(f"{path}: corrupted metadata (not a JSON object)")
     if meta.get("format") != FORMAT:
-        raise CheckpointError(f"{path}: not a vertex_env checkpoint (format {meta.get('format')!r})")
+        raise CheckpointError(
+            f"{path}: not a vertex_env checkpoint (format {meta.get('format')!r})")
     if meta.get("version") not in READABLE_VERSIONS:
         raise CheckpointError(f"{path}: checkpoint version {meta.get('version')} but this "
                               f"vertex_env reads versions {READABLE_VERSIONS}")

@@ -2,7 +2,8 @@
 
 Every pass splits its elements into contiguous chunks, one or more per thread, and runs the
 serial kernel's own loop (``geometry.junction_block``, ``geometry.cells_geometry``,
-``compose.cell_terms``, ``motion.move_vertices``) on each, given slices so that its loop starts at 0: the same code computes every number, so the results cannot
+``compose.cell_terms``, ``motion.move_vertices``) on each, given slices so that its loop starts
+at 0: the same code computes every number, so the results cannot
 differ. The one pass that sums into shared entries, the vertex forces, becomes a gather: each
 junction stores its two pushes (``compose.junction_pushes``), then each vertex adds those of its
 own junctions in increasing junction order (the sorted rows of ``Geometry.vertex_fans``), the
@@ -14,7 +15,8 @@ The T1 phase changes topology serially, in a fixed order; only its scan for cand
 on threads (``scan_chunks``, in ``t1_apply``).
 
 A layer above the physics: it imports geometry, the effects, T1 and the Euler block kernels and
-none of them imports it; ``passes`` chooses between it and the serial kernels. ``Simulation`` sets the number
+none of them imports it; ``passes`` chooses between it and the serial kernels. ``Simulation``
+sets the number
 of numba threads around each call; batches of replicas run the serial passes (they are
 parallel over replicas instead).
 """
@@ -176,7 +178,8 @@ def scan_chunks(alive, lengths, prev_length, l0, lists, counts, cand, chunks, ti
 
 @kernel
 def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_rate, chunks):
-    """``compose.evaluate_rates`` on threads (the caller counts the calls, ``compose.count_rates``)."""
+    """``compose.evaluate_rates`` on threads (the caller counts the calls,
+    ``compose.count_rates``)."""
     use_tension = (flags & SHAPE_TENSION) != 0
     cell_term_chunks(tissue, geom, work, params, flags, chunks)
     inv_tau = shape_tension.rate_constant(params) if use_tension else 0.0

@@ -105,7 +105,8 @@ class Scene:
             object.__setattr__(self, spec.name, float(getattr(self, spec.name)))
         for name in ("dt", "perturbation", "tolerance"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
+                                                                 np.integer)):
                 raise SceneError(f"{name} must be a number, got {value!r}")
             if not math.isfinite(value):
                 raise SceneError(f"{name} must be finite, got {value}")

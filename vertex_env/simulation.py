@@ -96,7 +96,8 @@ class Simulation:
 
     @classmethod
     def from_cells(cls, vertices, cells, box, scene: Scene | None = None) -> "Simulation":
-        """Start from any tiling of the periodic box (cells counter-clockwise, vertex degree 3 or 4).
+        """Start from any tiling of the periodic box (cells counter-clockwise, vertex degree 3
+        or 4).
 
         Vertex rows that no cell names are kept as free slots, so the simulator's own export
         (``vertices``, ``cells()``, ``box``, which has such rows while a four-fold vertex is
@@ -360,7 +361,8 @@ class Simulation:
         if arr.ndim == 0:
             arr = np.full(nc, float(arr))
         if arr.shape != (nc,):
-            raise ValueError(f"zeta must be a number or an array of shape ({nc},), got shape {arr.shape}")
+            raise ValueError(f"zeta must be a number or an array of shape ({nc},), got shape "
+                             f"{arr.shape}")
         if not np.all(np.isfinite(arr)):
             raise ValueError("zeta must be finite everywhere")
         self._tissue.zeta[:] = arr

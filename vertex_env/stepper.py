@@ -52,7 +52,8 @@ WORK_FIELDS = ("force", "half_force", "tension_rate", "cell_terms", "pos_prev",
                "tension_prev", "saved", "status", "candidates", "touched", "calls", "stage_pos",
                "stage_tension", "k_pos", "k_tension", "chunk_candidates", "chunk_counts")
 Work = namedtuple("Work", WORK_FIELDS)
-Work.__doc__ = """Scratch space of the step loop: forces, rates, per-cell force terms, the last good state (for roll-back),
+Work.__doc__ = """Scratch space of the step loop: forces, rates, per-cell force terms, the last
+good state (for roll-back),
 ``status`` = [a vertex left the box], T1 candidates, per-vertex change stamps, and ``calls``,
 how many times each effect was evaluated (tests use it to show disabled effects cost nothing),
 the stage buffers of the Runge-Kutta schemes, and ``half_force`` (2 nj, 2), each junction's push on

@@ -47,7 +47,8 @@ def candidate_ok(tissue, geom, touched, step, j):
     cell_c = tissue.he_cell[ccw_next(tissue, h)]
     cell_d = tissue.he_cell[ccw_next(tissue, h + 1)]
     # a T1 must join two distinct cells that are not the ones losing contact (tiny boxes)
-    if cell_c == cell_d or cell_c == cell_a or cell_c == cell_b or cell_d == cell_a or cell_d == cell_b:
+    if (cell_c == cell_d or cell_c == cell_a or cell_c == cell_b or cell_d == cell_a
+            or cell_d == cell_b):
         return False
     return True
 

@@ -16,8 +16,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 
-LINE_TENSION = '''"""Uniform line tension: e = Lambda sum_j l_j. Each junction is a side of two cells, so
-sum_j l_j = (1/2) sum_c p_c and the cell term is de/dp_c = Lambda / 2."""
+LINE_TENSION = '''"""Uniform line tension: e = Lambda sum_j l_j. Each junction is a side of
+two cells, so sum_j l_j = (1/2) sum_c p_c and the cell term is de/dp_c = Lambda / 2."""
 from vertex_env._jit import inline_kernel, kernel
 
 from ..parameters import N_PARAMS

@@ -14,7 +14,9 @@ from vertex_env import CheckpointError, Simulation
 def _sim_mid_hold(seed=3, hold_phase=0):
     """8 x 8 active tissue, >= 10 T1s done, stopped ``hold_phase`` steps after a merge."""
     sim = Simulation(scene(8, 8, seed=seed, **ACTIVE))
-    ev_count = lambda s: len(s.t1_events)
+    def ev_count(s):
+        return len(s.t1_events)
+
     step_until(sim, lambda s: ev_count(s) >= 10, 5000, chunk=50)
     n = ev_count(sim)
     step_until(sim, lambda s: ev_count(s) > n, 5000)  # a merge happened in the last step

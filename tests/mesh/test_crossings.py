@@ -108,7 +108,8 @@ def test_collapse_undoes_a_longer_fold_that_raise_reports():
         d = E[k] if J[k][0] == a else -E[k]
         turn = np.array([[np.cos(0.05), -np.sin(0.05)], [np.sin(0.05), np.cos(0.05)]])
         for sign in (1.0, -1.0):
-            new = sim.tissue.pos[a] + 2 * L0 * (turn if sign > 0 else turn.T) @ (d / np.linalg.norm(d))
+            rot = turn if sign > 0 else turn.T
+            new = sim.tissue.pos[a] + 2 * L0 * rot @ (d / np.linalg.norm(d))
             old = sim.tissue.pos[b].copy()
             sim.tissue.pos[b] = new  # in the frame of a (the junction does not cross the box)
             if len(crossing_cells(sim.geometry())):

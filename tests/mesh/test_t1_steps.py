@@ -32,7 +32,9 @@ def _ring_cells(sim, j):
     JC = sim.junction_cells()
     lost = set(JC[j])
     a, b = sim.junctions()[j]
-    cells_at = lambda v: {int(c) for c, ring in enumerate(sim.cells()) if v in ring}
+    def cells_at(v):
+        return {int(c) for c, ring in enumerate(sim.cells()) if v in ring}
+
     gained = (cells_at(a) | cells_at(b)) - lost
     return lost, gained
 

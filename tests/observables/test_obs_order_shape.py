@@ -85,7 +85,8 @@ def test_t1_count_and_rate_against_an_independent_count():
     assert np.array_equal(np.sort(sim.t1_events["time"]), times)
     dt = sim.scene.dt
     # windows whose start falls half a step before or after a T1: it counts, or it does not
-    windows = [1.0, 4.0, 10.0, sim.t] + [sim.t - te + h for te in times[::7] for h in (dt / 2, -dt / 2)]
+    windows = [1.0, 4.0, 10.0, sim.t] + [sim.t - te + h for te in times[::7]
+                                         for h in (dt / 2, -dt / 2)]
     for window in windows:
         expected = np.count_nonzero(times > sim.t - window) / window
         assert t1_rate(sim, window) == pytest.approx(expected, rel=1e-12)

@@ -58,7 +58,8 @@ LONG_SETTINGS = (
 PRESETS = {
     # about 5 minutes of CPU on this machine
     "quick": dict(
-        smooth=dict(n=12, duration=1.0), paper=dict(n=16, seeds=(0, 1, 2), t_start=50.0, duration=1.0),
+        smooth=dict(n=12, duration=1.0),
+        paper=dict(n=16, seeds=(0, 1, 2), t_start=50.0, duration=1.0),
         dts=DTS, reference_dt=dict(smooth=1e-4, paper=2.5e-5),
         tolerances=dict(smooth=(1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9),
                         paper=(1e-2, 1e-3, 1e-4, 1e-5, 1e-6)),
@@ -69,7 +70,8 @@ PRESETS = {
     ),
     # the long horizon: 32 x 32 at t = 1000 (about 100 s per reference run)
     "paper": dict(
-        smooth=dict(n=12, duration=1.0), paper=dict(n=16, seeds=(0, 1, 2), t_start=50.0, duration=1.0),
+        smooth=dict(n=12, duration=1.0),
+        paper=dict(n=16, seeds=(0, 1, 2), t_start=50.0, duration=1.0),
         dts=DTS, reference_dt=dict(smooth=1e-4, paper=2.5e-5),
         tolerances=dict(smooth=(1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9),
                         paper=(1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7)),
@@ -162,7 +164,8 @@ def run_study(preset="quick", out="docs/accuracy", parts=PARTS, jobs=1, seeds=No
         command += f" --seeds {seeds}"
     if settings:
         command += " --settings " + ",".join(
-            f"adaptive:{s.tolerance:g}:{s.dt:g}" if s.scheme == "adaptive" else f"{s.scheme}:{s.dt:g}"
+            f"adaptive:{s.tolerance:g}:{s.dt:g}" if s.scheme == "adaptive"
+            else f"{s.scheme}:{s.dt:g}"
             for s in settings)
     if jobs > 1:
         command += f" --jobs {jobs}"
@@ -252,7 +255,8 @@ def write_report(out, plots=True):
         summary = [dict(r, reference=bool(r["reference"])) for r in summary]
         lp = meta.get("parts", {}).get("long", {})
         lines += [f"## Long horizon: observables at t = {lp.get('t', '?')} over "
-                  f"{len(lp.get('seeds', [])) or '?'} seeds ({lp.get('nx', '?')}x{lp.get('ny', '?')})",
+                  f"{len(lp.get('seeds', [])) or '?'} seeds "
+                  f"({lp.get('nx', '?')}x{lp.get('ny', '?')})",
                   "",
                   "Mean ± 95% CI half-width; Δ = difference to the reference ± its Welch 95% CI "
                   "half-width (**!** = outside it).", "", report.long_table(summary), ""]
@@ -286,7 +290,8 @@ __all__ = [
     "run_study", "write_report", "PRESETS", "PARTS", "Setting", "Window", "smooth_window",
     "paper_window", "probe", "run_window", "short_horizon", "convergence_orders",
     "stretched_tiling", "run_member", "run_ensembles", "summarise", "recommend", "trial",
-    "largest_stable_step", "stability_study", "position_error", "tension_error", "fit_order", "warm_up", "SHORT_COLUMNS", "ORDER_COLUMNS",
+    "largest_stable_step", "stability_study", "position_error", "tension_error", "fit_order",
+    "warm_up", "SHORT_COLUMNS", "ORDER_COLUMNS",
     "WINDOW_COLUMNS", "MEMBER_COLUMNS", "SUMMARY_COLUMNS", "LIMIT_COLUMNS", "TRIAL_COLUMNS",
     "OBSERVABLES",
 ]

@@ -96,7 +96,8 @@ def order_table(orders):
 def window_table(metas):
     body = [[m["window"], m["description"], _g(m["duration"]), _g(m["reference_dt"]),
              _g(m["reference_self_error"], 2), _g(m["min_junction_length"], 3),
-             _g(m["min_elongation"], 2), f"{int(m['director_jumps'])} ({int(m['cells_with_jumps'])} cells)"]
+             _g(m["min_elongation"], 2),
+             f"{int(m['director_jumps'])} ({int(m['cells_with_jumps'])} cells)"]
             for m in metas]
     return _table(["window", "start state", "length", "reference RK4 dt",
                    "reference self-error", "shortest junction", "least elongation",

@@ -6,9 +6,10 @@ Two windows:
 * ``smooth_window``: an affinely stretched hexagonal tissue (every cell clearly elongated, so no
   director can flip) with the coupling on and no T1: the right-hand side is smooth, and each
   scheme shows its nominal order.
-* ``paper_window`` (named ``paper-<seed>``): the paper's scene (p0 = 3.2, zeta = -0.18) run with its own numerics (Euler,
-  dt = 0.01, T1 on) to some time, then continued without T1 over a window in which no junction
-  of the reference gets shorter than l0 (so the paper's model would make no T1 there either).
+* ``paper_window`` (named ``paper-<seed>``): the paper's scene (p0 = 3.2, zeta = -0.18) run
+  with its own numerics (Euler, dt = 0.01, T1 on) to some time, then continued without T1 over
+  a window in which no junction of the reference gets shorter than l0 (so the paper's model
+  would make no T1 there either).
   Many cells are close to isotropic; a director turns through 90 degrees when its cell passes
   through isotropy, so the active right-hand side is not smooth, and every scheme falls to
   order ~1. The window search and a probe run (RK4 at ``probe_dt``, sampled every 0.01) record
@@ -168,8 +169,8 @@ def _timed_window(window: Window, scene: Scene, min_cpu=0.2, max_repeats=5):
     return result, float(np.median(times)), len(times), "ok"
 
 
-def run_window(window: Window, dts, tolerances=(), reference_dt=1e-4, schemes=("euler", "heun", "rk4"),
-               adaptive_dt=0.1, log=None):
+def run_window(window: Window, dts, tolerances=(), reference_dt=1e-4,
+               schemes=("euler", "heun", "rk4"), adaptive_dt=0.1, log=None):
     """Rows (dicts of ``SHORT_COLUMNS``) for every scheme and step size in one window, and the
     window's description row (``WINDOW_COLUMNS``)."""
     warm_up()

@@ -3,9 +3,10 @@
 A step is *stable* when every seed of the paper's scene runs to time ``t`` with no
 ``NumericalInstabilityError`` and ``sim.check()`` (every invariant of the tissue) passes at the
 end. A failure is reported at ``t_reached``, the time of the last good state (the step after
-it broke the tissue). The search scans a grid of steps upwards until one fails, then bisects (geometrically)
-between the last stable and the first unstable grid step. Beyond the limit, every seed is run at
-a few multiples of it and the failure (its reason, and after how long) is recorded. For the
+it broke the tissue). The search scans a grid of steps upwards until one fails, then bisects
+(geometrically) between the last stable and the first unstable grid step. Beyond the limit,
+every seed is run at a few multiples of it and the failure (its reason, and after how long) is
+recorded. For the
 adaptive scheme the step searched is the scene's dt, the largest step the error control may take.
 
 Stability over a finite time is a statement about that time: runs at a step just below the limit
@@ -72,7 +73,8 @@ def largest_stable_step(scheme, seeds=(0, 1, 2), grid=DEFAULT_GRID, iterations=6
         if log:
             last = trials[-1]
             log(f"  {scheme:>8}{'' if tolerance is None else f' tol {tolerance:g}'} dt {dt:.4g}: "
-                f"{'stable' if ok else 'UNSTABLE (seed %d at t = %.4g: %s)' % (last['seed'], last['t_reached'], last['outcome'])}")
+                + ("stable" if ok else "UNSTABLE (seed %d at t = %.4g: %s)"
+                   % (last["seed"], last["t_reached"], last["outcome"])))
         return ok
 
     lo, hi = None, None
@@ -111,8 +113,9 @@ def largest_stable_step(scheme, seeds=(0, 1, 2), grid=DEFAULT_GRID, iterations=6
                  cells=scene.get("nx", 16) * scene.get("ny", 16),
                  mean_step_at_limit=(sum(r["mean_step"] for r in at_limit) / len(at_limit)
                                      if at_limit else float("nan")),
-                 cpu_s_per_t_at_limit=(sorted(r["cpu_s_per_t"] for r in at_limit)[len(at_limit) // 2]
-                                       if at_limit else float("nan")),
+                 cpu_s_per_t_at_limit=(
+                     sorted(r["cpu_s_per_t"] for r in at_limit)[len(at_limit) // 2]
+                     if at_limit else float("nan")),
                  beyond=" | ".join(beyond_text) if beyond_text else (
                      f"stable at every dt tried (up to {grid[-1]:g})" if hi is None else
                      "unstable already at the smallest dt tried"),

@@ -116,7 +116,8 @@ def junction_push(ex, ey, length, along, normal, gamma, zc, zs, use_tension, inv
 def junction_forces(alive, he_cell, he_origin, edge, length, terms, tension, use_tension,
                     inv_tau, force, tension_rate):
     """One pass over the junctions, scattering each one's pushes to both ends in junction
-    order (the threaded gather, ``parallel.gather_forces``, adds them in the same order); and d gamma/dt."""
+    order (the threaded gather, ``parallel.gather_forces``, adds them in the same order); and
+    d gamma/dt."""
     force[:, :] = 0.0
     for j in range(alive.shape[0]):
         if alive[j] == 0:
@@ -186,7 +187,8 @@ def evaluate_rates(tissue, geom, work, params, flags, tension, force, tension_ra
     cell_terms(tissue, geom, work, params, flags, 0, tissue.cell_he.shape[0])
     inv_tau = shape_tension.rate_constant(params) if use_tension else 0.0
     junction_forces(tissue.junction_alive, tissue.he_cell, tissue.he_origin, geom.edge,
-                    geom.length, work.cell_terms, tension, use_tension, inv_tau, force, tension_rate)
+                    geom.length, work.cell_terms, tension, use_tension, inv_tau, force,
+                    tension_rate)
 
 
 _unrolled("passive_energy(tissue, geom, params, flags, tension)",

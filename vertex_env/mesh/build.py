@@ -119,7 +119,8 @@ def from_polygons(vertices, cells, box) -> Tissue:
         if np.any(shift.sum(axis=0) != 0):
             raise InvalidTilingError(f"cell {c} winds around the periodic box")
         poly = np.vstack([np.zeros(2), np.cumsum(edge, axis=0)[:-1]])
-        area = 0.5 * np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])
+        area = 0.5 * np.sum(poly[:, 0] * np.roll(poly[:, 1], -1)
+                            - np.roll(poly[:, 0], -1) * poly[:, 1])
         image_note = ("; or one of its edges is longer than half the box, which the minimum "
                       "image reads the wrong way round")
         if not area > 0:
@@ -194,10 +195,11 @@ def from_polygons(vertices, cells, box) -> Tissue:
         degree = vertex_degree(tissue, v)
         if degree != outgoing[v]:
             raise InvalidTilingError(
-                f"vertex {v}: its cells do not close a single fan around it (pinched or overlapping "
-                "cells there)")
+                f"vertex {v}: its cells do not close a single fan around it (pinched or "
+                "overlapping cells there)")
         if degree not in (3, 4):
-            raise InvalidTilingError(f"vertex {v} has {degree} junctions; only 3 or 4 are supported")
+            raise InvalidTilingError(
+                f"vertex {v} has {degree} junctions; only 3 or 4 are supported")
     nv_used = int(used.sum())
     if nv_used - nj + nc != 0:
         raise InvalidTilingError(

@@ -36,7 +36,8 @@ def check_tissue(tissue, areas=None, area_tolerance=1e-9):
     if np.any(~live_h[t.he_next[hs]]) or np.any(~live_h[t.he_prev[hs]]):
         _fail("a live half-edge links to a dead one")
     if np.any(t.he_prev[t.he_next[hs]] != hs) or np.any(t.he_next[t.he_prev[hs]] != hs):
-        h = int(hs[np.flatnonzero((t.he_prev[t.he_next[hs]] != hs) | (t.he_next[t.he_prev[hs]] != hs))[0]])
+        h = int(hs[np.flatnonzero((t.he_prev[t.he_next[hs]] != hs)
+                                  | (t.he_next[t.he_prev[hs]] != hs))[0]])
         _fail(f"next/prev of half-edge {h} disagree")
     if np.any(t.he_cell[t.he_next[hs]] != t.he_cell[hs]):
         _fail("a cell loop leaves its cell")

@@ -16,7 +16,7 @@ column                 dtype       meaning
 ``he_prev[h]``         int64       previous half-edge around the same cell
 ``he_cell[h]``         int64       the cell on the left of ``h`` (cells are walked CCW)
 ``he_shift[h, :]``     int64       periodic image of the far end: the edge vector is
-                                   ``pos[he_origin[h ^ 1]] + he_shift[h] * box - pos[he_origin[h]]``;
+                                   ``pos[he_origin[h^1]] + he_shift[h]*box - pos[he_origin[h]]``;
                                    ``he_shift[h ^ 1] == -he_shift[h]``
 ====================  ==========  ===========================================================
 
@@ -33,9 +33,10 @@ Junctions (``nj`` rows): ``junction_alive[j]`` 1 or 0 (a slot freed by a merge);
 
 Cells (``nc`` rows): ``cell_he[c]`` one half-edge of the cell; ``zeta[c]`` its activity.
 
-Book-keeping: ``box`` (Lx, Ly); ``clock`` = [t, next step of the adaptive scheme]; ``counters`` int64 = [step, n_events,
-n_free_vertices, n_free_junctions, n_holds]; ``free_vertices`` / ``free_junctions`` the free
-slots (first ``counters[2]`` / ``counters[3]`` entries); ``holds`` the four-fold vertices
+Book-keeping: ``box`` (Lx, Ly); ``clock`` = [t, next step of the adaptive scheme]; ``counters``
+int64 = [step, n_events, n_free_vertices, n_free_junctions, n_holds]; ``free_vertices`` /
+``free_junctions`` the free slots (first ``counters[2]`` / ``counters[3]`` entries); ``holds``
+the four-fold vertices
 (first ``counters[4]`` entries); ``events[k, :]`` the T1 log = (time, kind 1 merge / 2 resolve,
 vertex, cell A, cell B, cell C, cell D, junction) where A, B lose contact and C, D gain it.
 

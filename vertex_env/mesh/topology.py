@@ -120,7 +120,8 @@ def merge(tissue, j):
 
 @kernel
 def choose_lost_sector(tissue, v):
-    """For a four-fold vertex read from input: the pair of opposite cells farther apart loses contact."""
+    """For a four-fold vertex read from input: the pair of opposite cells farther apart loses
+    contact."""
     h1 = tissue.vertex_he[v]
     h2 = ccw_next(tissue, h1)
     h3 = ccw_next(tissue, h2)

@@ -32,7 +32,8 @@ from .topology import clear_cache, tables_for
 
 __all__ = [
     "nematic_order", "director_angles", "shape_index", "mean_shape_index", "elongation",
-    "sides", "side_fractions", "t1_count", "t1_rate", "defects", "Defect", "defect_table", "DEFECT_DTYPE",
+    "sides", "side_fractions", "t1_count", "t1_rate", "defects", "Defect", "defect_table",
+    "DEFECT_DTYPE",
     "fine_charges", "ring_charges", "total_charge", "defect_profiles", "DefectProfiles",
     "Profiles", "MSDRecorder", "tables_for", "clear_cache", "undone_fraction", "undone_mask",
 ]

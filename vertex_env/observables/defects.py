@@ -65,8 +65,8 @@ from .topology import tables_for
 STRAGGLER_RATIO = 2  # a group touching a same-charge group this many times larger joins it
 
 Defect = namedtuple("Defect", ["charge", "x", "y", "kind", "cells", "vertices", "alignment"])
-Defect.__doc__ = """One merged defect: ``charge`` (+-1/2, +-1, ...), position ``x``, ``y`` in the box,
-``kind`` "vortex"/"aster" for +1 (None otherwise), ``cells`` of the core, ``vertices`` merged,
+Defect.__doc__ = """One merged defect: ``charge`` (+-1/2, +-1, ...), position ``x``, ``y`` in the
+box, ``kind`` "vortex"/"aster" for +1 (None otherwise), ``cells`` of the core, ``vertices`` merged,
 ``alignment`` <cos 2(psi - theta_radial)> around it (-1 vortex ... +1 aster)."""
 
 
@@ -276,7 +276,8 @@ def _alignment(x, y, lx, ly, centre, psi, near, start, stop):
         if r2 == 0.0:
             continue
         # cos 2(psi - theta) = cos 2psi cos 2theta + sin 2psi sin 2theta
-        total += (np.cos(2.0 * psi[c]) * (dx * dx - dy * dy) + np.sin(2.0 * psi[c]) * 2.0 * dx * dy) / r2
+        total += (np.cos(2.0 * psi[c]) * (dx * dx - dy * dy)
+                  + np.sin(2.0 * psi[c]) * 2.0 * dx * dy) / r2
         n += 1
     return total / n if n else 0.0
 

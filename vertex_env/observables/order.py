@@ -1,7 +1,8 @@
 """Nematic order S = <cos 2 beta> over adjacent cell pairs (one pair per live junction).
 
 With unit nematics n_c = (cos 2psi_c, sin 2psi_c), cos 2 beta_{c,c'} = n_c . n_c', so S needs no
-trigonometry. Pairs with a director-less cell are left out (docs/model.md); S is NaN if none is left.
+trigonometry. Pairs with a director-less cell are left out (docs/model.md); S is NaN if none is
+left.
 """
 import numpy as np
 

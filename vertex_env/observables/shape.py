@@ -31,7 +31,8 @@ def sides(sim) -> np.ndarray:
 
 
 def side_fractions(sim, n_max: int = 12) -> np.ndarray:
-    """f[n] = fraction of n-sided cells for n = 0..n_max (cells with more sides fall in f[n_max])."""
+    """f[n] = fraction of n-sided cells for n = 0..n_max (cells with more sides fall in
+    f[n_max])."""
     n = np.minimum(tables_for(sim.tissue).sides, n_max)
     return np.bincount(n, minlength=n_max + 1) / len(n)
 

@@ -248,7 +248,8 @@ def dynamics_claims(path) -> list:
             spans = A.crossed_stretches(every[lab])
             if spans:
                 out += (f" ({lab}: a crossed cell during {sum(b for _, b in spans):.0f} time "
-                        f"units in {len(spans)} stretches, the longest {max(b for _, b in spans):.0f},"
+                        f"units in {len(spans)} stretches, the longest "
+                        f"{max(b for _, b in spans):.0f},"
                         " within the runs' crossing grace)")
         return out
 

@@ -382,7 +382,8 @@ class RunData:
     def __init__(self, path, name, group):
         self.path = path
         self.name = name
-        self.attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in group.attrs.items()}
+        self.attrs = {k: (v.decode() if isinstance(v, bytes) else v)
+                      for k, v in group.attrs.items()}
         self.scene = json.loads(self.attrs["scene"])
         self.spec = RunSpec.from_dict(json.loads(self.attrs["spec"]))
         self.label = self.attrs["label"]
