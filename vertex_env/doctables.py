@@ -1,0 +1,325 @@
+"""The result tables of the documentation, generated from committed data.
+
+Every table in ``README.md``, ``docs/*.md`` and the model cards ``models/*/*/README.md`` that
+shows measured numbers sits between two marker comments::
+
+    <!-- table:NAME -->
+    | ... the generated table ... |
+    <!-- /table:NAME -->
+
+and ``NAME`` is one of ``TABLES`` below, each a function of the repository's committed data
+(the models' ``evaluation/bank<k>/evaluation.json``, ``docs/bench/sizes.csv``, the
+reproduction's ``docs/figures/paper/claims.md``). Nothing is simulated or trained here: the
+data are read with ``json`` and ``csv``, and the intervals are computed with
+``vertex_env.stats``, as the evaluation harness computed them.
+
+    python -m vertex_env.doctables            # rewrite every table in place
+    python -m vertex_env.doctables --check    # exit 1 and name every table that differs
+
+``tests/test_doctables.py`` runs the check, so a table edited by hand, or data changed without
+regenerating its tables, fails the suite.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+MARKER = re.compile(r"(<!-- table:(?P<name>[\w.-]+) -->\n)(?P<body>.*?)(<!-- /table:(?P=name) -->)",
+                    re.S)
+OPEN = re.compile(r"<!-- table:([\w.-]+) -->")
+
+OPEN_LOOP = "best open-loop switch(+0.50->+0.00@15)"
+FEEDBACK = "feedback"
+SEEDS = (0, 1, 2)
+
+# The kept model of each task and route (models/<task>/<route>/): the env id, how its
+# evaluation records name its training seeds (the name it was trained under), the banks it
+# was tested on (the first is its test bank), and any other policy those records hold.
+ROUTES = {
+    ("disturbance", "ppo"): dict(
+        env="vertex_env/Disturbance-v1", label="ppo_bc_xl/seed{k}", banks=(2, 3), extra={}),
+    ("disturbance", "ppo_marl"): dict(
+        env="vertex_env/Disturbance-v1", label="seed{k}/model", banks=(2, 3), extra={}),
+    ("two_disturbances", "ppo"): dict(
+        env="vertex_env/TwoDisturbances-v1", label="ppo_ft/seed{k}", banks=(2, 9, 4, 5, 7),
+        extra={"ppo_bc_xl/seed{k}": "`disturbance/ppo` seed {k}, not trained on this task"}),
+    ("two_disturbances", "ppo_marl"): dict(
+        env="vertex_env/TwoDisturbances-v1", label="ppo_marl_dst/seed{k}", banks=(9,), extra={}),
+}
+
+
+# ---------------------------------------------------------------- reading the evaluations
+
+def evaluation(task, route, bank, root=ROOT) -> dict:
+    """``{policy label: {seed: episode}}`` of one evaluation record, with its meta."""
+    path = Path(root) / "models" / task / route / "evaluation" / f"bank{bank}" / "evaluation.json"
+    data = json.loads(path.read_text())
+    if data["meta"]["env_kwargs"].get("bank_seed") != bank:
+        raise ValueError(f"{path}: bank_seed {data['meta']['env_kwargs'].get('bank_seed')} "
+                         f"is not {bank}")
+    known = {OPEN_LOOP, FEEDBACK} | {ROUTES[task, route]["label"].format(k=k) for k in SEEDS}
+    known |= {lab.format(k=k) for lab in ROUTES[task, route]["extra"] for k in SEEDS}
+    out = {}
+    for r in data["results"]:
+        if r["policy"] not in known:
+            raise ValueError(f"{path}: unknown policy {r['policy']!r}: name it in ROUTES")
+        out[r["policy"]] = {e["seed"]: e for e in r["episodes"]}
+    return dict(path=path, meta=data["meta"], policies=out)
+
+
+def _returns(episodes):
+    return [episodes[s]["return"] for s in sorted(episodes)]
+
+
+def mean_ci(episodes):
+    from vertex_env.stats import mean_ci as _mean_ci
+    return _mean_ci(_returns(episodes))
+
+
+def intact(episodes):
+    """Wilson interval of the share of episodes that end intact (the ``success`` measure)."""
+    from vertex_env.stats import wilson_interval
+    k = sum(1 for e in episodes.values() if float(e["success"]) > 0.5)
+    return wilson_interval(k, len(episodes))
+
+
+def paired(a, b):
+    """Paired-by-seed difference of return, ``a - b``, over the seeds both played."""
+    from vertex_env.stats import paired_difference_ci
+    seeds = sorted(set(a) & set(b))
+    return paired_difference_ci([a[s]["return"] for s in seeds], [b[s]["return"] for s in seeds])
+
+
+def _iv(iv, sign=False, digits=2):
+    f = f"{{:{'+' if sign else ''}.{digits}f}}"
+    text = f"{f.format(iv.estimate)} [{iv.low:.{digits}f}, {iv.high:.{digits}f}]"
+    return f"**{text}**" if sign and iv.low > 0 else text
+
+
+def _seeds_range(meta):
+    lo, hi = meta["seeds"]
+    return f"{lo}-{hi}"
+
+
+# ---------------------------------------------------------------- the tables
+
+def card_table(task, route, bank, root=ROOT) -> str:
+    """One bank of a model card: the two references and the route's training seeds (and any
+    other policy its record holds), return, intact share, paired differences."""
+    ev = evaluation(task, route, bank, root)
+    pol = ev["policies"]
+    spec = ROUTES[task, route]
+    rows = [("best open-loop schedule (chosen on bank 1)", OPEN_LOOP),
+            ("hand-written feedback (chosen on bank 1)", FEEDBACK)]
+    rows += [(f"`{task}/{route}` seed {k}", spec["label"].format(k=k)) for k in SEEDS]
+    for lab, text in spec["extra"].items():
+        rows += [(text.format(k=k), lab.format(k=k)) for k in SEEDS if lab.format(k=k) in pol]
+    head = (f"| policy (bank {bank}, seeds {_seeds_range(ev['meta'])}) | return [95% CI] | "
+            "intact [Wilson 95%] | minus best open-loop, paired [95% CI] | "
+            "minus feedback, paired [95% CI] |")
+    lines = [head, "|---|---|---|---|---|"]
+    for text, label in rows:
+        eps = pol[label]
+        d_ol = "" if label == OPEN_LOOP else _iv(paired(eps, pol[OPEN_LOOP]), sign=True)
+        d_fb = "" if label in (OPEN_LOOP, FEEDBACK) else _iv(paired(eps, pol[FEEDBACK]), sign=True)
+        lines.append(f"| {text} | {_iv(mean_ci(eps))} | {_iv(intact(eps))} | {d_ol} | {d_fb} |")
+    return "\n".join(lines)
+
+
+def leaderboard(task, root=ROOT) -> str:
+    """Per task: for every bank a kept route was tested on first (its test bank) and the
+    banks beside it, the references and every route tested there: mean return over the
+    training seeds, per seed, and how many seeds beat each reference (paired 95% CI above 0)."""
+    routes = [r for (t, r) in ROUTES if t == task]
+    banks = []
+    for r in routes:
+        for b in ROUTES[task, r]["banks"][:1]:
+            if b not in banks:
+                banks.append(b)
+    lines = ["| bank (seeds) | policy | return, mean of seeds (seed 0 / 1 / 2) | "
+             "seeds above best open-loop | seeds above feedback | model card |",
+             "|---|---|---|---|---|---|"]
+    for b in banks:
+        tested = [r for r in routes if b in ROUTES[task, r]["banks"]]
+        ev = evaluation(task, tested[0], b, root)
+        pol = ev["policies"]
+        where = f"{b} ({_seeds_range(ev['meta'])})"
+        for text, label in (("best open-loop schedule", OPEN_LOOP),
+                            ("hand-written feedback", FEEDBACK)):
+            m = mean_ci(pol[label])
+            above = "" if label == OPEN_LOOP else \
+                f"{'yes' if paired(pol[label], pol[OPEN_LOOP]).low > 0 else 'no'}"
+            lines.append(f"| {where} | {text} | {m.estimate:.2f} | {above} | | |")
+        for r in tested:
+            pr = evaluation(task, r, b, root)["policies"]
+            seeds = [pr[ROUTES[task, r]["label"].format(k=k)] for k in SEEDS]
+            means = [mean_ci(e).estimate for e in seeds]
+            n_ol = sum(paired(e, pr[OPEN_LOOP]).low > 0 for e in seeds)
+            n_fb = sum(paired(e, pr[FEEDBACK]).low > 0 for e in seeds)
+            first = " (test bank)" if ROUTES[task, r]["banks"][0] == b else ""
+            lines.append(
+                f"| {where} | **`{r}`**{first} | {sum(means) / len(means):.2f} "
+                f"({' / '.join(f'{x:.2f}' for x in means)}) | {n_ol} of {len(seeds)} | "
+                f"{n_fb} of {len(seeds)} | [card](models/{task}/{r}/README.md) |")
+    return "\n".join(lines)
+
+
+def fresh_banks(task, route, root=ROOT) -> str:
+    """Paired differences of the route's seeds against the references on every bank it was
+    tested on, one row per bank."""
+    spec = ROUTES[task, route]
+    lines = ["| bank (seeds) | open-loop / feedback return | seed 0 / 1 / 2 return | "
+             "minus best open-loop, paired [95% CI], seed 0 / 1 / 2 | "
+             "minus feedback, paired [95% CI], seed 0 / 1 / 2 |", "|---|---|---|---|---|"]
+    for b in spec["banks"]:
+        ev = evaluation(task, route, b, root)
+        pol = ev["policies"]
+        seeds = [pol[spec["label"].format(k=k)] for k in SEEDS]
+        refs = " / ".join(f"{mean_ci(pol[x]).estimate:.2f}" for x in (OPEN_LOOP, FEEDBACK))
+        rets = " / ".join(f"{mean_ci(e).estimate:.2f}" for e in seeds)
+        d_ol = " / ".join(_iv(paired(e, pol[OPEN_LOOP]), sign=True) for e in seeds)
+        d_fb = " / ".join(_iv(paired(e, pol[FEEDBACK]), sign=True) for e in seeds)
+        lines.append(f"| {b} ({_seeds_range(ev['meta'])}) | {refs} | {rets} | {d_ol} | {d_fb} |")
+    return "\n".join(lines)
+
+
+def bench_sizes(root=ROOT) -> str:
+    """``docs/bench/sizes.csv`` (``vertex-env bench --csv``): steps per second by scene and size."""
+    with open(Path(root) / "docs" / "bench" / "sizes.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    lines = ["| scene | size | cells | steps/s (wall) | steps/s (cpu) | ns/cell/step (cpu) | "
+             "per-cell cost vs 16x16 | T1s timed |", "|---|---|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['scene']} | {r['nx']}x{r['ny']} | {r['cells']} | "
+                     f"{float(r['wall_steps_per_s']):,.0f} | {float(r['cpu_steps_per_s']):,.0f} | "
+                     f"{float(r['ns_per_cell_step']):.1f} | {float(r['ratio_to_ref']):.2f} | "
+                     f"{r['t1_events']} |")
+    return "\n".join(lines)
+
+
+def _claim_rows(root):
+    text = (Path(root) / "docs" / "figures" / "paper" / "claims.md").read_text()
+    rows = []
+    for line in text.splitlines():
+        if not line.startswith("| ") or line.startswith("| claim") or line.startswith("| ---"):
+            continue
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+        rows.append(dict(claim=cells[0], kind=cells[1], agrees=cells[4]))
+    if not rows:
+        raise ValueError("docs/figures/paper/claims.md: no claim rows found")
+    return rows
+
+
+def claims_summary(root=ROOT) -> str:
+    """The verdicts of the paper-scale claims table (``docs/figures/paper/claims.md``, written
+    by ``vertex-env reproduce --paper``), counted by kind, and the claims that fail."""
+    rows = _claim_rows(root)
+    kinds = []
+    for r in rows:
+        if r["kind"] not in kinds:
+            kinds.append(r["kind"])
+    lines = ["| kind | claims | agree | disagree |", "|---|---:|---:|---:|"]
+    for k in kinds:
+        of = [r for r in rows if r["kind"] == k]
+        no = [r for r in of if "no" in r["agrees"]]
+        lines.append(f"| {k} | {len(of)} | {len(of) - len(no)} | "
+                     f"{len(no)}{': ' + '; '.join(r['claim'] for r in no) if no else ''} |")
+    return "\n".join(lines)
+
+
+def _card_tables():
+    out = {}
+    for (task, route), spec in ROUTES.items():
+        for b in spec["banks"]:
+            out[f"card.{task}.{route}.bank{b}"] = (
+                lambda root, t=task, r=route, b=b: card_table(t, r, b, root))
+        out[f"banks.{task}.{route}"] = lambda root, t=task, r=route: fresh_banks(t, r, root)
+    return out
+
+
+TABLES = {
+    "leaderboard.disturbance": lambda root: leaderboard("disturbance", root),
+    "leaderboard.two_disturbances": lambda root: leaderboard("two_disturbances", root),
+    "bench.sizes": bench_sizes,
+    "claims.summary": claims_summary,
+    **_card_tables(),
+}
+
+
+# ---------------------------------------------------------------- the files
+
+def documents(root=ROOT) -> list:
+    """Every file whose tables are generated: README.md, docs/*.md (any depth) and the model
+    cards."""
+    root = Path(root)
+    files = [root / "README.md", *sorted((root / "docs").rglob("*.md")),
+             *sorted((root / "models").glob("*/*/README.md"))]
+    return [f for f in files if f.exists()]
+
+
+def render(text: str, root=ROOT, cache=None) -> str:
+    """``text`` with every marked table regenerated. An unknown name, or an opening marker
+    without its closing one, raises ``ValueError``."""
+    cache = {} if cache is None else cache
+    names = OPEN.findall(text)
+    for n in names:
+        if n not in TABLES:
+            raise ValueError(f"unknown table {n!r} (known: {', '.join(sorted(TABLES))})")
+    closed = [m.group("name") for m in MARKER.finditer(text)]
+    if sorted(closed) != sorted(names):
+        raise ValueError(f"a table marker is not closed: {sorted(set(names) - set(closed))}")
+
+    def fill(m):
+        n = m.group("name")
+        if n not in cache:
+            cache[n] = TABLES[n](root)
+        return f"{m.group(1)}{cache[n]}\n{m.group(4)}"
+
+    return MARKER.sub(fill, text)
+
+
+def run(check: bool, root=ROOT, out=sys.stdout) -> list:
+    """Regenerate (or, with ``check``, compare) every document's tables; returns the
+    ``(file, table)`` pairs that differ(ed)."""
+    root = Path(root)
+    cache, differ = {}, []
+    for path in documents(root):
+        text = path.read_text()
+        new = render(text, root, cache)
+        if new == text:
+            continue
+        old_tables = {m.group("name"): m.group("body") for m in MARKER.finditer(text)}
+        new_tables = {m.group("name"): m.group("body") for m in MARKER.finditer(new)}
+        for n in new_tables:
+            if old_tables.get(n) != new_tables[n]:
+                differ.append((path.relative_to(root).as_posix(), n))
+        if not check:
+            path.write_text(new)
+    for f, n in differ:
+        print(f"{f}: table {n} {'differs from its data' if check else 'rewritten'}", file=out)
+    return differ
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m vertex_env.doctables", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--check", action="store_true",
+                   help="change nothing; exit 1 if any table differs from its data")
+    p.add_argument("--root", default=str(ROOT), help="the repository (default: this checkout)")
+    p.add_argument("--list", action="store_true", help="print the table names and exit")
+    a = p.parse_args(argv)
+    if a.list:
+        print("\n".join(sorted(TABLES)))
+        return 0
+    differ = run(a.check, Path(a.root))
+    return 1 if (a.check and differ) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
