@@ -9,7 +9,7 @@ shows measured numbers sits between two marker comments::
 
 and ``NAME`` is one of ``TABLES`` below, each a function of the repository's committed data
 (the models' ``evaluation/bank<k>/evaluation.json``, ``docs/bench/sizes.csv``, the
-reproduction's ``docs/figures/paper/claims.md``). Nothing is simulated or trained here: the
+reproduction's claims tables ``docs/figures/paper/claims.md`` and ``docs/figures/claims.md``). Nothing is simulated or trained here: the
 data are read with ``json`` and ``csv``, and the intervals are computed with
 ``vertex_env.stats``, as the evaluation harness computed them.
 
@@ -203,8 +203,8 @@ def bench_sizes(root=ROOT) -> str:
     return "\n".join(lines)
 
 
-def _claim_rows(root):
-    text = (Path(root) / "docs" / "figures" / "paper" / "claims.md").read_text()
+def _claim_rows(root, rel):
+    text = (Path(root) / rel).read_text()
     rows = []
     for line in text.splitlines():
         if not line.startswith("| ") or line.startswith("| claim") or line.startswith("| ---"):
@@ -212,14 +212,16 @@ def _claim_rows(root):
         cells = [c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
         rows.append(dict(claim=cells[0], kind=cells[1], agrees=cells[4]))
     if not rows:
-        raise ValueError("docs/figures/paper/claims.md: no claim rows found")
+        raise ValueError(f"{rel}: no claim rows found")
     return rows
 
 
-def claims_summary(root=ROOT) -> str:
-    """The verdicts of the paper-scale claims table (``docs/figures/paper/claims.md``, written
-    by ``vertex-env reproduce --paper``), counted by kind, and the claims that fail."""
-    rows = _claim_rows(root)
+def claims_summary(root=ROOT, rel="docs/figures/paper/claims.md") -> str:
+    """The verdicts of a claims table (``claims.md`` as ``vertex-env reproduce`` writes it:
+    ``docs/figures/paper/`` for ``--paper``, ``docs/figures/`` for ``--quick``), counted by
+    kind, and the claims that fail. A verdict per time ("t = 300: yes; t = 1000: no") counts
+    as a disagreement if any of its parts does."""
+    rows = _claim_rows(root, rel)
     kinds = []
     for r in rows:
         if r["kind"] not in kinds:
@@ -227,7 +229,7 @@ def claims_summary(root=ROOT) -> str:
     lines = ["| kind | claims | agree | disagree |", "|---|---:|---:|---:|"]
     for k in kinds:
         of = [r for r in rows if r["kind"] == k]
-        no = [r for r in of if "no" in r["agrees"]]
+        no = [r for r in of if re.search(r"\bno\b", r["agrees"])]
         lines.append(f"| {k} | {len(of)} | {len(of) - len(no)} | "
                      f"{len(no)}{': ' + '; '.join(r['claim'] for r in no) if no else ''} |")
     return "\n".join(lines)
@@ -248,6 +250,7 @@ TABLES = {
     "leaderboard.two_disturbances": lambda root: leaderboard("two_disturbances", root),
     "bench.sizes": bench_sizes,
     "claims.summary": claims_summary,
+    "claims.quick": lambda root: claims_summary(root, "docs/figures/claims.md"),
     **_card_tables(),
 }
 
