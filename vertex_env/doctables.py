@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import posixpath
 import re
 import sys
 from pathlib import Path
@@ -102,6 +103,11 @@ def _iv(iv, sign=False, digits=2):
     return f"**{text}**" if sign and iv.low > 0 else text
 
 
+def _link(target, here):
+    """``target`` (relative to the repository) as a link from a document in folder ``here``."""
+    return posixpath.relpath(target, here)
+
+
 def _seeds_range(meta):
     lo, hi = meta["seeds"]
     return f"{lo}-{hi}"
@@ -132,7 +138,7 @@ def card_table(task, route, bank, root=ROOT) -> str:
     return "\n".join(lines)
 
 
-def leaderboard(task, root=ROOT) -> str:
+def leaderboard(task, root=ROOT, here=".") -> str:
     """Per task: for every bank a kept route was tested on first (its test bank) and the
     banks beside it, the references and every route tested there: mean return over the
     training seeds, per seed, and how many seeds beat each reference (paired 95% CI above 0)."""
@@ -166,7 +172,7 @@ def leaderboard(task, root=ROOT) -> str:
             lines.append(
                 f"| {where} | **`{r}`**{first} | {sum(means) / len(means):.2f} "
                 f"({' / '.join(f'{x:.2f}' for x in means)}) | {n_ol} of {len(seeds)} | "
-                f"{n_fb} of {len(seeds)} | [card](models/{task}/{r}/README.md) |")
+                f"{n_fb} of {len(seeds)} | [card]({_link(f'models/{task}/{r}/README.md', here)}) |")
     return "\n".join(lines)
 
 
@@ -240,17 +246,17 @@ def _card_tables():
     for (task, route), spec in ROUTES.items():
         for b in spec["banks"]:
             out[f"card.{task}.{route}.bank{b}"] = (
-                lambda root, t=task, r=route, b=b: card_table(t, r, b, root))
-        out[f"banks.{task}.{route}"] = lambda root, t=task, r=route: fresh_banks(t, r, root)
+                lambda root, here, t=task, r=route, b=b: card_table(t, r, b, root))
+        out[f"banks.{task}.{route}"] = lambda root, here, t=task, r=route: fresh_banks(t, r, root)
     return out
 
 
 TABLES = {
-    "leaderboard.disturbance": lambda root: leaderboard("disturbance", root),
-    "leaderboard.two_disturbances": lambda root: leaderboard("two_disturbances", root),
-    "bench.sizes": bench_sizes,
-    "claims.summary": claims_summary,
-    "claims.quick": lambda root: claims_summary(root, "docs/figures/claims.md"),
+    "leaderboard.disturbance": lambda root, here: leaderboard("disturbance", root, here),
+    "leaderboard.two_disturbances": lambda root, here: leaderboard("two_disturbances", root, here),
+    "bench.sizes": lambda root, here: bench_sizes(root),
+    "claims.summary": lambda root, here: claims_summary(root),
+    "claims.quick": lambda root, here: claims_summary(root, "docs/figures/claims.md"),
     **_card_tables(),
 }
 
@@ -266,9 +272,10 @@ def documents(root=ROOT) -> list:
     return [f for f in files if f.exists()]
 
 
-def render(text: str, root=ROOT, cache=None) -> str:
-    """``text`` with every marked table regenerated. An unknown name, or an opening marker
-    without its closing one, raises ``ValueError``."""
+def render(text: str, root=ROOT, cache=None, here=".") -> str:
+    """``text`` (a document in the folder ``here``, relative to ``root``) with every marked
+    table regenerated; links in a table are relative to ``here``. An unknown name, or an
+    opening marker without its closing one, raises ``ValueError``."""
     cache = {} if cache is None else cache
     names = OPEN.findall(text)
     for n in names:
@@ -280,9 +287,9 @@ def render(text: str, root=ROOT, cache=None) -> str:
 
     def fill(m):
         n = m.group("name")
-        if n not in cache:
-            cache[n] = TABLES[n](root)
-        return f"{m.group(1)}{cache[n]}\n{m.group(4)}"
+        if (n, here) not in cache:
+            cache[n, here] = TABLES[n](root, here)
+        return f"{m.group(1)}{cache[n, here]}\n{m.group(4)}"
 
     return MARKER.sub(fill, text)
 
@@ -294,7 +301,7 @@ def run(check: bool, root=ROOT, out=sys.stdout) -> list:
     cache, differ = {}, []
     for path in documents(root):
         text = path.read_text()
-        new = render(text, root, cache)
+        new = render(text, root, cache, path.parent.relative_to(root).as_posix())
         if new == text:
             continue
         old_tables = {m.group("name"): m.group("body") for m in MARKER.finditer(text)}
