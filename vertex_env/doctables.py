@@ -242,12 +242,16 @@ def claims_summary(root=ROOT, rel="docs/figures/paper/claims.md") -> str:
 
 
 def _card_tables():
+    """A model card shows its test bank and the next bank in full; a route read on more banks
+    also gets one row per bank (``banks.<task>.<route>``)."""
     out = {}
     for (task, route), spec in ROUTES.items():
-        for b in spec["banks"]:
+        for b in spec["banks"][:2]:
             out[f"card.{task}.{route}.bank{b}"] = (
                 lambda root, here, t=task, r=route, b=b: card_table(t, r, b, root))
-        out[f"banks.{task}.{route}"] = lambda root, here, t=task, r=route: fresh_banks(t, r, root)
+        if len(spec["banks"]) > 2:
+            out[f"banks.{task}.{route}"] = (
+                lambda root, here, t=task, r=route: fresh_banks(t, r, root))
     return out
 
 
