@@ -1,17 +1,17 @@
 """The result tables of the documentation, generated from committed data.
 
-Every table in ``README.md``, ``docs/*.md`` and the model cards ``models/*/*/README.md`` that
-shows measured numbers sits between two marker comments::
+A generated table in ``README.md``, ``docs/**/*.md`` or a model card ``models/*/*/README.md``
+sits between two marker comments::
 
     <!-- table:NAME -->
     | ... the generated table ... |
     <!-- /table:NAME -->
 
-and ``NAME`` is one of ``TABLES`` below, each a function of the repository's committed data
-(the models' ``evaluation/bank<k>/evaluation.json``, ``docs/bench/sizes.csv``, the
-reproduction's claims tables ``docs/figures/paper/claims.md`` and ``docs/figures/claims.md``). Nothing is simulated or trained here: the
-data are read with ``json`` and ``csv``, and the intervals are computed with
-``vertex_env.stats``, as the evaluation harness computed them.
+and ``NAME`` is one of ``TABLES`` below, each a function of the repository's committed data:
+the models' ``evaluation/bank<k>/evaluation.json``, ``docs/bench/sizes.csv``, and the
+reproduction's claims tables ``docs/figures/paper/claims.md`` and ``docs/figures/claims.md``.
+Nothing is simulated or trained here: the data are read with ``json`` and ``csv``, and the
+intervals are computed with ``vertex_env.stats``, as the evaluation harness computed them.
 
     python -m vertex_env.doctables            # rewrite every table in place
     python -m vertex_env.doctables --check    # exit 1 and name every table that differs
