@@ -93,10 +93,11 @@ def test_allow_goes_on_and_check_says_the_state_is_no_tiling():
         sim.check()
 
 
-def test_collapse_undoes_a_longer_fold_that_raise_reports():
+def test_collapse_and_repair_undo_a_longer_fold_that_raise_reports():
     """A junction of 2 l0 folded over its neighbour (a corner swept through zero angle): no
-    candidate by length, so 'raise' stops; the default 'collapse' merges it and goes on."""
-    for policy in ("raise", "collapse"):
+    candidate by length, so 'raise' stops; 'collapse' merges it, the default 'repair' gives it
+    a T1 at once, and both go on with a tiling."""
+    for policy in ("raise", "collapse", "repair"):
         sim = _lattice(crossings=policy)
         sim.step(1)
         J, E = sim.junctions(), edges(sim)
@@ -122,7 +123,70 @@ def test_collapse_undoes_a_longer_fold_that_raise_reports():
         else:
             sim.step(1)
             assert J_TEST in sim.t1_events["junction"]
+            assert sim.repair_count == (1 if policy == "repair" else 0)
             sim.check()
+
+
+def test_the_default_policy_is_repair():
+    assert Scene().crossings == "repair"
+
+
+@pytest.mark.parametrize("length", [1.5 * L0, 2 * L0, 5 * L0, 9 * L0])
+def test_repair_gives_an_inverted_junction_longer_than_l0_a_t1_at_once(length):
+    """The crossing of the paper's scene: a junction just longer than l0 that turned inside out
+    within one step. 'raise' stops on it; 'repair' merges and resolves it in the same step into
+    a junction of 1.5 l0 along the line between the centres of the cells that lose contact,
+    logs it (kind 3, then its resolution) and leaves a tiling."""
+    raised = _lattice(crossings="raise")
+    _stage_inverted(raised, -length, prev=0.5 * L0)
+    assert len(crossing_cells(raised.geometry())) == 2
+    with pytest.raises(NumericalInstabilityError, match="crosses itself"):
+        raised.step(1)
+
+    sim = _lattice()
+    _stage_inverted(sim, -length, prev=0.5 * L0)
+    lost = set(sim.junction_cells()[J_TEST].tolist())
+    sim.step(1)
+    sim.check()  # closed simple cells, V - E + F = 0, areas add up to the box
+    assert sim.repair_count == 1 and sim.t1_count == 1
+    rep = sim.repair_events[0]
+    assert rep["junction"] == J_TEST and set(rep["cells_lost"].tolist()) == lost
+    kinds = sim.topology_events[:, 1].tolist()
+    assert kinds == [3.0, 2.0]  # the repair's merge, then its resolution in the same step
+    new = int(sim.topology_events[1, 7])
+    gained = set(sim.junction_cells()[new].tolist())
+    assert gained == set(rep["cells_gained"].tolist()) and not gained & lost
+    assert np.linalg.norm(edges(sim)[new]) == pytest.approx(1.5 * L0, rel=1e-3)
+    sim.step(20)  # longer than l0: the new junction is no T1 candidate again at once
+    assert sim.t1_count == 1
+    sim.check()
+
+
+def test_repair_leaves_a_junction_inverted_past_its_watch_to_the_check():
+    """Only junctions shorter than 10 l0 are watched: a junction of 0.5 turned inside out is no
+    numerical slip but a tissue folded over, and the check at the end of the call stops."""
+    sim = _lattice()
+    sim.step(1)
+    shorten_junction(sim, J_TEST, -0.5)
+    with pytest.raises(NumericalInstabilityError, match="crosses itself"):
+        sim.step(1)
+    assert sim.repair_count == 0
+
+
+def test_repairs_resume_bit_for_bit_and_threads_give_the_serial_bits(tmp_path):
+    """A strongly active scene at a coarse step that needs repairs: the threaded run equals the
+    serial one, and save/load halfway equals the run in one go, repairs included."""
+    scene = Scene(nx=16, ny=16, p0=3.2, zeta=-0.18, seed=5, dt=0.05)
+    whole = Simulation(scene).run(500)
+    assert whole.repair_count > 0
+    whole.check()
+    threaded = Simulation(scene.replace(threads=2)).run(500)
+    assert np.array_equal(threaded.vertices, whole.vertices)
+    half = Simulation(scene).run(250)
+    half.save(tmp_path / "half.npz")
+    resumed = Simulation.load(tmp_path / "half.npz").run(250)
+    assert np.array_equal(resumed.vertices, whole.vertices)
+    assert np.array_equal(resumed.repair_events["time"], whole.repair_events["time"])
 
 
 def test_unknown_policy_is_refused():
