@@ -282,12 +282,14 @@ class Simulation:
         if status == P.BAD_TOPOLOGY:
             remedy = "report this tiling: the T1 rule met a configuration it cannot resolve"
         elif status == P.CROSSING:
-            remedy = ("the tissue has left the regime the paper's rules describe: "
-                      + ("" if self.scene.crossings == "collapse" else
-                         "Scene(crossings='collapse') also collapses folds at longer junctions "
-                         "(about 15% slower), ")
-                      + "weaker activity avoids them, and Scene(crossings='allow') goes on "
-                        "regardless")
+            remedy = ("the tissue has left the regime the paper's rules describe (a junction "
+                      "longer than 10 l0 folded over, or a vertex passed through an edge of "
+                      "its own cell: no T1 undoes that): "
+                      + ("" if self.scene.crossings == "repair" else
+                         "Scene(crossings='repair') repairs junctions up to 10 l0 that turned "
+                         "inside out, ")
+                      + "weaker activity or a smaller dt avoids them, and "
+                        "Scene(crossings='allow') goes on regardless")
         elif status == P.TOO_MANY_SIDES:
             remedy = ("the tissue has left the vertex model's regime (T1 cascades); weaker "
                       "activity or a larger l0/l' ratio")

@@ -19,15 +19,16 @@ Cells: A, B share the collapsing junction (they lose contact), C, D sit at its t
 gain a junction on resolution). Every event is appended to ``tissue.events``.
 Positions move only at merge (midpoint) and resolution (+-l'/2).
 
-Crossing repair (``Scene.crossings = "repair"``, the default): before step 2, every junction
-at least ``l0`` but shorter than ``REPAIR_WATCH * l0`` whose end has turned inside out within the
-step (``junction_inverted``: the short junction passed through zero length, or folded over its
-neighbour, and came out longer than ``l0``, so the paper's rule never sees it) gets a T1 at once:
-merged and resolved in the same step into a junction of length ``REPAIR_LENGTH * l0`` (longer
-than ``l0``, so it is no candidate at the next step; l' < l0 would be merged again at once).
-It undoes the crossing where it forms. The merge is logged with kind ``EVENT_REPAIR``, its
-resolution as any other. A repair that touches a four-fold vertex, a vertex changed this step or
-a three-sided cell waits for the next step, like a T1 candidate.
+Crossing repair (``Scene.crossings = "repair"``, the default): before step 2, a junction at
+least ``l0`` but shorter than ``REPAIR_WATCH * l0`` that has turned inside out within the step
+(an end's fan has turned round, ``vertex_folded``, and it is the shortest junction there: it
+passed through zero length or folded over its neighbour and came out longer than ``l0``, so the
+paper's rule never sees it; the cells on both sides then cross) gets the T1 the rule missed: it
+is merged into a four-fold vertex held for ``Delta t`` like any other, and resolved into a
+junction of ``REPAIR_LENGTH * l0`` (longer than ``l0``, so it is no candidate at once; a
+resolution at l' < l0 would be merged again at once). The merge is logged with kind
+``EVENT_REPAIR``, its resolution as any other. A repair that touches a four-fold vertex, a
+vertex changed this step or a three-sided cell waits for the next step, like a T1 candidate.
 """
 import numpy as np
 
@@ -48,8 +49,9 @@ from .mesh.topology import merge, resolve
 from .parameters import COLLAPSE, CROSSINGS, DT, HOLD, L0, L_NEW, MAX_EDGE, REPAIR
 
 # the crossing repair: junctions shorter than REPAIR_WATCH * l0 are tested for inversion; a
-# repair resolves into a junction of REPAIR_LENGTH * l0 (Chaste resolves its T1s at 1.5 l0)
-REPAIR_WATCH = 10.0
+# repair resolves into a junction of REPAIR_LENGTH * l0 (Chaste resolves its T1s at 1.5 l0).
+# A repair's hold is marked by hold_he[v] = -2 - h (h: the sector half-edge; -1 means none)
+REPAIR_WATCH = 30.0
 REPAIR_LENGTH = 1.5
 
 
@@ -213,12 +215,17 @@ def resolve_due(tissue, geom, work, params, flags, pos):
     while i < tissue.counters[COUNTER_HOLDS]:
         v = tissue.holds[i]
         if tissue.hold_release[v] <= t + slack:
-            k = resolve(tissue, v, tissue.hold_he[v], params[L_NEW])
+            h = tissue.hold_he[v]
+            length = params[L_NEW]
+            if h <= -2:  # the hold of a crossing repair: resolved longer than l0
+                h = -2 - h
+                length = REPAIR_LENGTH * params[L0]
+            k = resolve(tissue, v, h, length)
             if k < 0:
                 return -1
             tissue.hold_release[v] = -1.0
             tissue.hold_he[v] = -1
-            tissue.prev_length[k] = params[L_NEW]
+            tissue.prev_length[k] = length
             after_resolve(tissue, params, flags, k)
             last = tissue.counters[COUNTER_HOLDS] - 1
             tissue.holds[i] = tissue.holds[last]
@@ -295,26 +302,45 @@ def vertex_folded(tissue, edge, v):
 
 
 @kernel
+def shortest_at(tissue, lengths, v):
+    """The shortest junction at vertex ``v``."""
+    h0 = tissue.vertex_he[v]
+    best = h0 >> 1
+    h = ccw_next(tissue, h0)
+    while h != h0:
+        if lengths[h >> 1] < lengths[best]:
+            best = h >> 1
+        h = ccw_next(tissue, h)
+    return best
+
+
+@kernel
 def scan_inversions(alive, lengths, low, high, cand, tissue, edge):
-    """Live junctions with ``low <= length < high`` that have turned inside out at an end
-    (``vertex_folded`` at either end), into ``cand`` sorted by length. Returns the count."""
+    """Live junctions with ``low <= length < high`` that have turned inside out: an end's fan
+    has turned round (``vertex_folded``) and the junction is the shortest there (the one that
+    swung through; a fold made by a shorter junction is the T1 rule's). Into ``cand`` sorted
+    by length; returns the count."""
     n = np.int64(0)
     for j in range(alive.shape[0]):
         if alive[j] == 0:
             continue
         length = lengths[j]
-        if low <= length < high and (vertex_folded(tissue, edge, tissue.he_origin[2 * j]) or
-                                     vertex_folded(tissue, edge, tissue.he_origin[2 * j + 1])):
-            insert_by_length(cand, n, j, lengths)
-            n += 1
+        if length < low or length >= high:
+            continue
+        for end in range(2):
+            v = tissue.he_origin[2 * j + end]
+            if vertex_folded(tissue, edge, v) and shortest_at(tissue, lengths, v) == j:
+                insert_by_length(cand, n, j, lengths)
+                n += 1
+                break
     return n
 
 
 @inline_kernel
 def repair_inversions(tissue, geom, work, params, flags, pos):
-    """The crossing repair (module docstring): a T1 at once, merge and resolution, of every
-    junction of ``scan_inversions``, shortest first. Returns the number of topology changes
-    (two per repair), or -1."""
+    """The crossing repair (module docstring): every junction of ``scan_inversions``, shortest
+    first, merged like a T1 candidate into a held four-fold vertex whose resolution will be
+    ``REPAIR_LENGTH * l0`` long (``resolve_due``). Returns the number merged."""
     l0 = params[L0]
     cand = work.candidates
     n = scan_inversions(tissue.junction_alive, geom.length, l0, REPAIR_WATCH * l0, cand,
@@ -334,20 +360,11 @@ def repair_inversions(tissue, geom, work, params, flags, pos):
         if row < tissue.events.shape[0]:
             tissue.events[row, 1] = EVENT_REPAIR
         tissue.prev_length[j] = 0.0
+        start_hold(tissue, v, params[HOLD])
+        tissue.hold_he[v] = -2 - tissue.hold_he[v]  # marks a repair's hold (resolve_due)
         after_merge(tissue, params, flags, j)
-        k = resolve(tissue, v, tissue.vertex_he[v], REPAIR_LENGTH * l0)
-        if k < 0:
-            return -1
-        tissue.prev_length[k] = REPAIR_LENGTH * l0
-        geom.sides[tissue.he_cell[2 * k]] += 1  # cells C and D gained the new junction
-        geom.sides[tissue.he_cell[2 * k + 1]] += 1
-        after_resolve(tissue, params, flags, k)
-        w = tissue.he_origin[2 * k + 1]
         touched[v] = step
-        touched[w] = step
-        refresh_around_vertex(tissue, pos, geom, v, params[MAX_EDGE])
-        refresh_around_vertex(tissue, pos, geom, w, params[MAX_EDGE])
-        changes += 2
+        changes += 1
     return changes
 
 

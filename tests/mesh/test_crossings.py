@@ -131,12 +131,12 @@ def test_the_default_policy_is_repair():
     assert Scene().crossings == "repair"
 
 
-@pytest.mark.parametrize("length", [1.5 * L0, 2 * L0, 5 * L0, 9 * L0])
-def test_repair_gives_an_inverted_junction_longer_than_l0_a_t1_at_once(length):
-    """The crossing of the paper's scene: a junction just longer than l0 that turned inside out
-    within one step. 'raise' stops on it; 'repair' merges and resolves it in the same step into
-    a junction of 1.5 l0 along the line between the centres of the cells that lose contact,
-    logs it (kind 3, then its resolution) and leaves a tiling."""
+@pytest.mark.parametrize("length", [1.5 * L0, 2 * L0, 9 * L0, 25 * L0])
+def test_repair_gives_an_inverted_junction_longer_than_l0_its_t1(length):
+    """The crossing of the paper's scene: a junction longer than l0 that turned inside out
+    within one step. 'raise' stops on it; 'repair' merges it at once (kind 3) into a held
+    four-fold vertex, resolves it after the hold into a junction of 1.5 l0 between the cells
+    that did not touch, and leaves a tiling at every step."""
     raised = _lattice(crossings="raise")
     _stage_inverted(raised, -length, prev=0.5 * L0)
     assert len(crossing_cells(raised.geometry())) == 2
@@ -151,14 +151,28 @@ def test_repair_gives_an_inverted_junction_longer_than_l0_a_t1_at_once(length):
     assert sim.repair_count == 1 and sim.t1_count == 1
     rep = sim.repair_events[0]
     assert rep["junction"] == J_TEST and set(rep["cells_lost"].tolist()) == lost
-    kinds = sim.topology_events[:, 1].tolist()
-    assert kinds == [3.0, 2.0]  # the repair's merge, then its resolution in the same step
+    assert sim.topology_events[:, 1].tolist() == [3.0]  # merged, held
+    for _ in range(4):  # the hold (3e-4) is 3 steps of 1e-4
+        sim.step(1)
+        sim.check()
+    assert sim.topology_events[:, 1].tolist() == [3.0, 2.0]
     new = int(sim.topology_events[1, 7])
     gained = set(sim.junction_cells()[new].tolist())
     assert gained == set(rep["cells_gained"].tolist()) and not gained & lost
-    assert np.linalg.norm(edges(sim)[new]) == pytest.approx(1.5 * L0, rel=1e-3)
+    assert np.linalg.norm(edges(sim)[new]) == pytest.approx(1.5 * L0, rel=0.05)
     sim.step(20)  # longer than l0: the new junction is no T1 candidate again at once
     assert sim.t1_count == 1
+    sim.check()
+
+
+def test_a_fold_made_by_a_shorter_junction_is_left_to_the_t1_rule():
+    """A junction shorter than l0 turned inside out folds the fans at its ends, and with them
+    every junction there; the repair leaves them alone (the rule merges the short one)."""
+    sim = _lattice()
+    _stage_inverted(sim, -0.2 * L0, prev=0.1 * L0)
+    sim.step(1)
+    assert sim.repair_count == 0
+    assert list(sim.t1_events["junction"]) == [J_TEST]
     sim.check()
 
 
