@@ -10,9 +10,9 @@
 Hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-baselines3-zoo format: one
 entry per task id; ``--hyperparams-file`` another file, ``--hyperparams`` JSON overrides).
 
-The training env of a -v1 task is one native vector env of ``n_envs`` replicas
-(``vertex_env.envs.sb3.SB3VecEnv``; ``--vec subproc|dummy`` for Gymnasium envs in processes or in
-process, the only route for -v0 ids); every route is in ``VecMonitor`` and, with ``normalize``,
+The training env is one native vector env of ``n_envs`` replicas
+(``vertex_env.envs.sb3.SB3VecEnv``; the multi-agent route: ``n_envs`` parallel envs in processes,
+or with ``--vec dummy`` in this one); every route is in ``VecMonitor`` and, with ``normalize``,
 ``VecNormalize`` (statistics saved beside every model). During training an ``EvalCallback``
 plays ``--val-episodes`` validation episodes every ``--eval-freq`` timesteps (start states
 from bank 1, the same episodes at every evaluation; in the multi-agent route
@@ -31,7 +31,8 @@ import time
 from pathlib import Path
 
 ALGOS = ("ppo", "sac")
-# what a resumed model may change (``--hyperparams``, ``--n-steps``, ``--batch-size``, ``--learning-rate``)
+# what a resumed model may change (``--hyperparams``, ``--n-steps``, ``--batch-size``,
+# ``--learning-rate``)
 RESUME_OVERRIDES = ("learning_rate", "n_steps", "batch_size", "n_epochs", "ent_coef", "clip_range",
                     "gamma", "gae_lambda", "target_kl")
 
@@ -55,8 +56,8 @@ def parse_args(argv=None):
     p.add_argument("--net-arch", type=int, nargs="*", help="override of policy_kwargs.net_arch")
     p.add_argument("--n-envs", type=int, help="env copies (YAML: n_envs)")
     p.add_argument("--vec", default="auto", choices=("auto", "native", "subproc", "dummy"),
-                   help="training VecEnv: native vector env (-v1 default), SubprocVecEnv or "
-                        "DummyVecEnv")
+                   help="multi-agent route: its envs in processes (auto, subproc) or in this "
+                        "one (dummy, native); single-agent runs use the native vector env")
     p.add_argument("--dummy", action="store_true", help="same as --vec dummy")
     p.add_argument("--marl", action="store_true", help="PettingZoo route, parameter sharing")
     p.add_argument("--reward-mode", default="shared", choices=("shared", "local", "mixed"))
@@ -67,8 +68,7 @@ def parse_args(argv=None):
     p.add_argument("--window", type=int, default=None, help="multi-agent window (bins)")
     p.add_argument("--nx", type=int)
     p.add_argument("--ny", type=int)
-    p.add_argument("--max-episode-steps", type=int, help="-v1: the horizon (default registered)")
-    p.add_argument("--episode-steps", type=int, help="-v0: the horizon option of the env")
+    p.add_argument("--max-episode-steps", type=int, help="the horizon (default registered)")
     p.add_argument("--env-kwargs", default="{}", help="JSON dict of further env options")
     p.add_argument("--checkpoint-freq", type=int, default=10_000)
     p.add_argument("--eval-freq", type=int, default=10_000,
@@ -121,8 +121,7 @@ def env_options(a, hyper) -> dict:
     if not isinstance(extra, dict):
         raise SystemExit("--env-kwargs must be a JSON object")
     kw.update(extra)
-    for key, v in (("nx", a.nx), ("ny", a.ny), ("max_episode_steps", a.max_episode_steps),
-                   ("episode_steps", a.episode_steps)):
+    for key, v in (("nx", a.nx), ("ny", a.ny), ("max_episode_steps", a.max_episode_steps)):
         if v is not None:
             kw[key] = v
     if a.marl:
@@ -185,8 +184,7 @@ def train_one(a, seed, hyper, kw, out) -> dict:
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
-    from agents import evaluation as ev
-    from agents import training
+    from agents import loading, reports, rollouts, training
 
     training.set_threads(a.torch_threads, a.numba_threads)
     cls = {"ppo": PPO, "sac": SAC}[a.algo]
@@ -198,7 +196,7 @@ def train_one(a, seed, hyper, kw, out) -> dict:
         marl_kwargs["local_weight"] = a.local_weight
     if a.observe_position:
         marl_kwargs["observe_position"] = True
-    if a.marl and "max_episode_steps" in kw and training.is_v1(a.env):
+    if a.marl and "max_episode_steps" in kw:
         marl_kwargs["max_episode_steps"] = kw.pop("max_episode_steps")
     n_envs = a.n_envs or hyper["n_envs"]
     # 0 is a run of its own: with --imitate, the behaviour-cloned policy before any RL
@@ -209,7 +207,7 @@ def train_one(a, seed, hyper, kw, out) -> dict:
               "n_envs": n_envs, "timesteps": timesteps, "vec": a.vec,
               "hyperparams": _jsonable({**hyper, "algo_kwargs": hyper["algo_kwargs"]}),
               "banks": {"train": training.TRAIN_BANK, "validation": training.VALIDATION_BANK,
-                        "test": training.TEST_BANK} if training.is_v1(a.env) else None}
+                        "test": training.TEST_BANK}}
 
     def save_record():  # run_config.json, rewritten as the record grows
         (out / "run_config.json").write_text(json.dumps(record, indent=2, default=str))
@@ -225,7 +223,7 @@ def train_one(a, seed, hyper, kw, out) -> dict:
     if a.resume and normalize is not None:
         from stable_baselines3.common.vec_env import VecNormalize
 
-        stats = ev.stats_beside(Path(a.resume))
+        stats = loading.stats_beside(Path(a.resume))
         if not stats.exists():  # fresh statistics would feed the policy inputs it never saw
             raise SystemExit(f"--resume {a.resume}: its normalisation statistics {stats} are "
                              f"missing")
@@ -267,14 +265,16 @@ def train_one(a, seed, hyper, kw, out) -> dict:
 
             expert = imitation.expert_of(a.imitate, a.env)
             if a.marl:
-                obs, acts, changed = imitation.expert_data_marl(a.env, train_kw, marl_kwargs, expert,
-                                                       a.imitate_episodes, 10_000 * (seed + 1))
+                obs, acts, changed = imitation.expert_data_marl(
+                    a.env, train_kw, marl_kwargs, expert, a.imitate_episodes,
+                    10_000 * (seed + 1))
             else:
-                obs, acts, changed = imitation.expert_data(a.env, train_kw, expert, a.imitate_episodes,
-                                                  10_000 * (seed + 1))
+                obs, acts, changed = imitation.expert_data(
+                    a.env, train_kw, expert, a.imitate_episodes, 10_000 * (seed + 1))
             record["imitation"] = {"references": a.imitate, "episodes": a.imitate_episodes,
-                                   **imitation.pretrain(model, obs, acts, seed=seed, changed=changed,
-                                                       change_weight=a.imitate_change_weight)}
+                                   **imitation.pretrain(
+                                       model, obs, acts, seed=seed, changed=changed,
+                                       change_weight=a.imitate_change_weight)}
             save_record()
             if a.verbose:
                 print("imitation:", record["imitation"])
@@ -324,14 +324,14 @@ def train_one(a, seed, hyper, kw, out) -> dict:
         test_kw = training.with_bank(a.env, kw, training.TEST_BANK)
         seeds = range(a.eval_seed, a.eval_seed + a.eval_episodes)
         name = a.algo + (" (marl)" if a.marl else "")
-        tested, stats, tested_path = ev.load_run(out)  # the best model if there is one
-        policies = {name: ev.sb3_policy(tested, name, normalizer=stats),
+        tested, stats, tested_path = loading.load_run(out)  # the best model if there is one
+        policies = {name: loading.sb3_policy(tested, name, normalizer=stats),
                     "constant": "constant", "random": "random", "feedback": "feedback"}
-        results = ev.compare(policies, a.env, test_kw, seeds, a.marl, record["marl_kwargs"],
+        results = rollouts.compare(policies, a.env, test_kw, seeds, a.marl, record["marl_kwargs"],
                              progress=print if a.verbose else None)
         title = (f"{a.env} {a.algo}{' marl' if a.marl else ''} seed {seed}, "
                  f"{model.num_timesteps} steps, {tested_path.name}")
-        paths = ev.write_report(results, out, title,
+        paths = reports.write_report(results, out, title,
                                 meta={**record, "timesteps": int(model.num_timesteps),
                                       "train_seconds": train_seconds,
                                       "tested": str(tested_path)})
@@ -343,7 +343,7 @@ def train_one(a, seed, hyper, kw, out) -> dict:
             agents_per_step=per_step, validation=training.read_validation(out / "evaluations.npz"))
         result.update(results=results, paths=paths, eval_seconds=time.perf_counter() - t1,
                       tested=tested_path)
-        print(ev.markdown_table(results))
+        print(reports.markdown_table(results))
     else:
         training.plot_learning_curve(out / "episodes.csv", out / "learning_curve.png",
                                      agents_per_step=(n_slots // n_envs) if a.marl else 1,
@@ -355,7 +355,8 @@ def train_one(a, seed, hyper, kw, out) -> dict:
 
 def summary_table(runs) -> str:
     """One row per seed: the tested model's return and final S (mean [95% CI])."""
-    from agents.evaluation import fmt_ci, mean_ci
+    from agents.reports import fmt_ci
+    from agents.stats import mean_ci
 
     lines = ["| seed | timesteps | train s | tested | return (mean [95% CI]) | final S |",
              "|---|---:|---:|---|---|---|"]

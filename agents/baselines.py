@@ -29,7 +29,7 @@ class EnvSpec:
     """The facts about an env a policy needs (``EnvSpec.of(env)``)."""
 
     route: str                      # "single" (Gymnasium env) or "marl" (parallel env)
-    task: str                       # Gymnasium id, e.g. "vertex_env/Nematic-v0"
+    task: str                       # Gymnasium id, e.g. "vertex_env/Nematic-v1"
     action_shape: tuple
     zeta_range: tuple
     scene_zeta: float
@@ -42,7 +42,7 @@ class EnvSpec:
 
     @classmethod
     def of(cls, env) -> "EnvSpec":
-        if hasattr(env, "possible_agents"):  # a vertex_env.marl parallel env (v0 or v1)
+        if hasattr(env, "possible_agents"):  # a vertex_env.marl parallel env
             task = env.task
             lay = env.layout if env.marl_config["flat"] else None
             return cls("marl", env.task_name, (1,), tuple(task.config["zeta_range"]),

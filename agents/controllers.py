@@ -21,6 +21,7 @@ import itertools
 import numpy as np
 
 from .baselines import EnvSpec, Policy
+from .rollouts import evaluate, make_env
 
 
 class OpenLoop(Policy):
@@ -68,8 +69,6 @@ def open_loop_basis(levels=(-1.0, -0.5, 0.0, 0.5, 1.0), switch_steps=(5, 10, 15)
 def best_open_loop(env_id, env_kwargs, seeds, candidates=None, progress=None):
     """(name, schedule, {name: mean return}) of the candidate (``open_loop_basis()``) with the
     best mean return over ``seeds``: the search is done on validation seeds only."""
-    from .evaluation import evaluate, make_env
-
     candidates = open_loop_basis() if candidates is None else candidates
     env = make_env(env_id, env_kwargs)
     spec = EnvSpec.of(env)
@@ -101,8 +100,8 @@ class DisturbanceFeedback(Policy):
     episode, or for ``hold`` steps after their last trigger (a patch that moves); every other
     region gets ``free``. With ``unguarded_only`` the rise is looked for among the unguarded
     bins only, relative to their mean (a guarded region relaxes, and against the whole grid's
-    mean the others would seem to rise: more than one patch, TwoDisturbances-v1). Its parameters are chosen on
-    validation seeds (``docs/control.md``)."""
+    mean the others would seem to rise: more than one patch, TwoDisturbances-v1). Its
+    parameters are chosen on validation seeds (``docs/control.md``)."""
 
     name = "feedback"
 

@@ -32,7 +32,7 @@ def expert_of(source, env_id):
     from pathlib import Path
 
     from .controllers import reference_policies
-    from .evaluation import load_run, run_config_of, sb3_policy
+    from .loading import load_run, run_config_of, sb3_policy
 
     path = Path(source)
     if not path.exists():
@@ -63,7 +63,7 @@ def expert_data(env_id, env_kwargs, make_expert, episodes, seed):
     """(observations (N, D), actions (N, A), changed (N,)) of ``episodes`` episodes of
     ``make_expert(env)`` from ``reset(seed=seed + k)`` (flat observations); ``changed``: any
     region's command moved by more than ``CHANGE`` since the step before (never at step 0)."""
-    from .evaluation import make_env
+    from .rollouts import make_env
 
     env = make_env(env_id, {**env_kwargs, "flat": True})
     obs_all, act_all, changed = [], [], []
@@ -93,7 +93,7 @@ def expert_data_marl(env_id, env_kwargs, marl_kwargs, make_expert, episodes, see
     agent's sample is (its own observation, the expert's action for its region). Returns
     (observations (N * agents, d), actions (N * agents, 1), changed (N * agents,): the
     region's command moved by more than ``CHANGE`` since the step before)."""
-    from .evaluation import make_env
+    from .rollouts import make_env
 
     single = make_env(env_id, {**env_kwargs, "flat": True})
     env = make_env(env_id, env_kwargs, marl=True, marl_kwargs={**marl_kwargs, "flat": True})
@@ -181,7 +181,8 @@ def clone_agreement(model, normalizer, env_id, env_kwargs, marl_kwargs, make_exp
     regions the clone has guarded (``guarded``: commanded below 0), and says what it would do.
     Returns counts of sign agreement on the expert's three kinds of sample: ``on`` (it switches a
     guard on), ``hold`` (a guard already on) and ``free``, and the clone's returns."""
-    from .evaluation import make_env, policy_step, sb3_policy
+    from .loading import sb3_policy
+    from .rollouts import make_env, policy_step
 
     single = make_env(env_id, {**env_kwargs, "flat": True})
     env = make_env(env_id, env_kwargs, marl=True, marl_kwargs={**marl_kwargs, "flat": True})
@@ -220,7 +221,8 @@ def main(argv=None):
     from pathlib import Path
 
     from .controllers import reference_policies
-    from .evaluation import load_run, parse_seeds, run_config_of
+    from .loading import load_run, run_config_of
+    from .rollouts import parse_seeds
 
     p = argparse.ArgumentParser(description=clone_agreement.__doc__.split("\n")[0])
     p.add_argument("what", choices=("agreement",))

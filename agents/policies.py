@@ -115,7 +115,7 @@ class RegionConvPolicy(_ConvActorCritic):
 def window_layout(task: str, window: int, env_kwargs=None):
     """(slices of the grid channels in an agent's flat observation, window shape, bins per
     region) of the multi-agent env of a task."""
-    from agents.evaluation import make_env
+    from .rollouts import make_env
 
     env = make_env(task, dict(env_kwargs or {}), marl=True,
                    marl_kwargs={"flat": True, "window": window})

@@ -65,7 +65,7 @@ def side_by_side_gif(env_id, env_kwargs, left, right, seed, path, fps=6, labels=
     single-agent env)."""
     import imageio.v2 as imageio
 
-    from .evaluation import make_env, policy_step
+    from .rollouts import make_env, policy_step
 
     envs = [make_env(env_id, {**env_kwargs, "render_mode": "rgb_array"}, marl=m is not None,
                      marl_kwargs=m) for m in marl_kwargs]
@@ -112,7 +112,7 @@ def patch_response(make_policy, env_kwargs, seeds, window=8, env_id="vertex_env/
     window is empty: the episode ended, or the next patch came on the same step)."""
     from vertex_env.envs.disturbance import patch_cells
 
-    from .evaluation import make_env, policy_step
+    from .rollouts import make_env, policy_step
 
     marl = marl_kwargs is not None
     rows = []
@@ -179,7 +179,8 @@ def collect(run_dir, dest):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(prog="python -m agents.showcase", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="python -m agents.showcase",
+                                description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("curves")
     c.add_argument("runs", help="folder of seed<k> run folders")
@@ -209,7 +210,8 @@ def main(argv=None):
     elif a.cmd == "response":
         from vertex_env.stats import paired_difference_ci
 
-        from .evaluation import load_run, parse_seeds, sb3_policy
+        from .loading import load_run, sb3_policy
+        from .rollouts import parse_seeds
 
         model, norm, file = load_run(a.model)
         run = json.loads(file.with_name("run_config.json").read_text())
@@ -232,7 +234,7 @@ def main(argv=None):
     else:
         from .baselines import ConstantZeta, EnvSpec
         from .controllers import reference_policies
-        from .evaluation import load_run, sb3_policy
+        from .loading import load_run, sb3_policy
 
         sides = (None, None)
         if a.controller == "feedback":

@@ -23,7 +23,8 @@ from pathlib import Path
 
 from .baselines import EnvSpec
 from .controllers import FEEDBACK, OpenLoop, best_open_loop, open_loop_basis
-from .evaluation import evaluate, paired_differences, parse_seeds
+from .rollouts import evaluate, parse_seeds
+from .stats import paired_differences
 
 VALIDATION_BANK = 1
 FEEDBACK_GRIDS = {
@@ -68,7 +69,8 @@ def run(task, out, select, check, progress=print, env_kwargs=None) -> dict:
              f"{'passes' if iv.low > 0 else 'FAILS'}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    record = {"task": task, "env_kwargs": env_kwargs or {}, "open_loop": best, "feedback": {"class": cls_name, "params": fb_params},
+    record = {"task": task, "env_kwargs": env_kwargs or {}, "open_loop": best,
+              "feedback": {"class": cls_name, "params": fb_params},
               "selection": {"bank_seed": VALIDATION_BANK, "seeds": [select.start, select.stop - 1],
                             "open_loop_means": means, "feedback_means": fb_means},
               "check": {"bank_seed": VALIDATION_BANK, "seeds": [check.start, check.stop - 1],

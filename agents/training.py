@@ -7,7 +7,7 @@ A run folder ``DIR/seed<k>`` (one per training seed) holds:
 ==========================  =====================================================================
 ``run_config.json``         the command's arguments, the hyperparameters, the env options
 ``model.zip``               the final model
-``vecnormalize.pkl``        its ``VecNormalize`` statistics (``agents.evaluation`` loads them)
+``vecnormalize.pkl``        its ``VecNormalize`` statistics (``agents.loading`` loads them)
 ``best_model.zip``          the model best on the validation seeds (``ValidationCallback``;
                             multi-agent: ``HarnessValidation``), with
 ``best_vecnormalize.pkl``   the statistics it was evaluated with
@@ -18,10 +18,10 @@ A run folder ``DIR/seed<k>`` (one per training seed) holds:
 ``monitor/``                SB3 ``VecMonitor`` / ``Monitor`` CSVs
 ``episodes.csv``            every training episode: timesteps so far, return, length, S
 ``learning_curve.png``      training returns and validation means against timesteps
-``evaluation.*``            the test evaluation (``agents.evaluation.write_report``)
+``evaluation.*``            the test evaluation (``agents.reports.write_report``)
 ==========================  =====================================================================
 
-Start states are kept apart for the -v1 tasks: training draws from bank 0 (``bank_seed=0``),
+Start states are kept apart: training draws from bank 0 (``bank_seed=0``),
 validation from bank 1, the test evaluation from bank 2, so no validation or test episode starts
 from a tissue seen in training.
 """
@@ -30,7 +30,6 @@ from __future__ import annotations
 import csv
 import functools
 import math
-import pickle
 from pathlib import Path
 
 import numpy as np
@@ -39,19 +38,16 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMoni
 
 from vertex_env.envs import factory
 
+from . import loading, rollouts
+from .loading import load_normalizer  # noqa: F401  (train.py and the tests read it here)
+
 TRAIN_BANK, VALIDATION_BANK, TEST_BANK = 0, 1, 2
 
 
-def is_v1(env_id) -> bool:
-    return factory.task_id(env_id).endswith("-v1")
-
-
 def with_bank(env_id, env_kwargs, bank_seed):
-    """``env_kwargs`` with the start-state bank of a role (-v1 ids only)."""
-    kw = dict(env_kwargs)
-    if is_v1(env_id):
-        kw["bank_seed"] = bank_seed
-    return kw
+    """``env_kwargs`` with the start-state bank of a role (``env_id``: kept for the callers; every
+    id starts from a bank)."""
+    return {**env_kwargs, "bank_seed": bank_seed}
 
 
 # ---------------------------------------------------------------------------- envs
@@ -65,37 +61,29 @@ def make_vec_env(env_id, env_kwargs, n_envs=1, seed=0, marl=False, marl_kwargs=N
                  vec="auto", monitor_dir=None, monitor_tag="run"):
     """The ``VecEnv`` of ``n_envs`` copies of the task, monitored (``VecMonitor``).
 
-    Single-agent: for the -v1 ids one native vector env (``vec="auto"`` or ``"native"``;
-    ``envs.sb3.SB3VecEnv``), else ``SubprocVecEnv`` (``"subproc"``) or ``DummyVecEnv``
-    (``"dummy"``) of ``Monitor``-ed envs. Multi-agent (``marl``): ``n_envs`` copies of the
-    parallel env, one slot per agent (``AgentVecEnv``), one policy for every agent.
+    Single-agent: one native vector env (``envs.sb3.SB3VecEnv``) whatever ``vec`` says.
+    Multi-agent (``marl``): ``n_envs`` copies of the parallel env, one slot per agent
+    (``AgentVecEnv``), one policy for every agent, in processes (``vec="auto"`` or
+    ``"subproc"``: ``SubprocVecEnv``) or in this one (``"dummy"`` or ``"native"``).
     """
     mdir = None if monitor_dir is None else Path(monitor_dir)
     if mdir is not None:
         mdir.mkdir(parents=True, exist_ok=True)
-    if vec == "auto":
-        vec = "native" if (is_v1(env_id) and not marl) else "subproc"
-    if vec not in ("native", "subproc", "dummy"):
+    if vec not in ("auto", "native", "subproc", "dummy"):
         raise ValueError(f"vec must be auto, native, subproc or dummy, got {vec!r}")
     if marl:
         from vertex_env.marl.sb3 import AgentVecEnv
 
-        cls = SubprocVecEnv if vec == "subproc" and n_envs > 1 else DummyVecEnv
+        cls = SubprocVecEnv if vec in ("auto", "subproc") and n_envs > 1 else DummyVecEnv
         fns = [functools.partial(_joint_env, env_id, env_kwargs, marl_kwargs or {})
                for _ in range(n_envs)]
         venv = AgentVecEnv(cls(fns))
         venv.seed(seed)
         return VecMonitor(venv, None if mdir is None else str(mdir / f"{monitor_tag}_agents"),
                           info_keywords=("S",))
-    if vec == "native":
-        if not factory.has_native_vector(env_id):
-            raise ValueError(f"{env_id} has no native vector env (the -v1 ids have one)")
-        venv = factory.make(env_id, "sb3", n_envs, seed=seed, **env_kwargs)
-        return VecMonitor(venv, None if mdir is None else str(mdir / f"{monitor_tag}_native"),
-                          info_keywords=("S",))
-    venv = factory.make(env_id, "sb3", n_envs, seed=seed, subprocess=vec == "subproc",
-                        monitor_dir=None if mdir is None else mdir / monitor_tag, **env_kwargs)
-    return venv  # each env is in Monitor already
+    venv = factory.make(env_id, "sb3", n_envs, seed=seed, **env_kwargs)
+    return VecMonitor(venv, None if mdir is None else str(mdir / f"{monitor_tag}_native"),
+                      info_keywords=("S",))
 
 
 def set_threads(torch_threads=1, numba_threads=1):
@@ -121,19 +109,6 @@ def normalized(venv, normalize, gamma, training=True):
         out.training = False
         out.norm_reward = False
     return out
-
-
-def load_normalizer(path):
-    """The ``VecNormalize`` statistics saved beside a model (no env attached), frozen; or None
-    if there is no such file."""
-    path = Path(path)
-    if not path.exists():
-        return None
-    with open(path, "rb") as f:
-        norm = pickle.load(f)
-    norm.training = False
-    norm.norm_reward = False
-    return norm
 
 
 # ---------------------------------------------------------------------------- callbacks
@@ -168,7 +143,7 @@ class ValidationCallback(EvalCallback):
 
 
 class HarnessValidation(BaseCallback):
-    """Validation through ``agents.evaluation`` (the harness that tests the models): every
+    """Validation through ``agents.rollouts`` (the harness that tests the models): every
     ``eval_freq`` calls, and once before training (a resumed model is a candidate too), the
     current policy plays the validation ``seeds`` deterministically with the training env's
     current normalisation (``start_candidate=False``: the start is validated and recorded but
@@ -188,12 +163,10 @@ class HarnessValidation(BaseCallback):
         self.timesteps, self.results, self.lengths = [], [], []
 
     def _validate(self):
-        from agents import evaluation as ev
-
         norm = self.model.get_vec_normalize_env()  # normalize_obs reads, never updates
-        result = ev.evaluate(ev.sb3_policy(self.model, "validation", normalizer=norm),
-                             self.env_id, self.env_kwargs, self.seeds, self.marl,
-                             self.marl_kwargs)
+        result = rollouts.evaluate(loading.sb3_policy(self.model, "validation", normalizer=norm),
+                                   self.env_id, self.env_kwargs, self.seeds, self.marl,
+                                   self.marl_kwargs)
         returns = [e["return"] for e in result.episodes]
         self.timesteps.append(self.num_timesteps)
         self.results.append(returns)

@@ -3,12 +3,13 @@
     python examples/benchmark_envs.py            # the full table (a few minutes)
     python examples/benchmark_envs.py --quick    # fewer steps, paper effects only
 
-One env step = one control interval (1.0 time units = 100 integrator steps at dt = 0.01) plus
+One env step = one control interval (1.0 time units = 20 integrator steps at dt = 0.05) plus
 the observation and reward. Random actions (region mode), after a warm-up step (numba
 compilation excluded). Two figures per row: steps per CPU-second of this process (what an idle
 machine gives, robust to other jobs on a shared machine) and steps per wall-clock second. The
-"sim only" rows are the bare ``Simulation.run(1.0)`` rate at constant zeta, the ceiling the env
-overhead is measured against. Printed as a Markdown table.
+"sim only" rows are the bare ``Simulation.run(1.0)`` rate at constant zeta (the envs' dt), the
+ceiling the env overhead is measured against. ``vertex-env bench --envs`` gives the CPU-clock
+tables of ``vertex_env.envs.bench``. Printed as a Markdown table.
 """
 import argparse
 import os
@@ -18,6 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 import vertex_env
+import vertex_env.envs  # noqa: F401  (registers the ids)
 
 EFFECT_SETS = {
     "paper": ("area", "perimeter", "shape_tension", "t1"),
@@ -34,13 +36,14 @@ def timed(fn, n):
 
 
 def env_rate(env_id, n, defects, effects, steps, render=False):
-    kw = dict(nx=n, ny=n, effects=effects, episode_steps=10**6)
+    kw = dict(nx=n, ny=n, effects=effects, max_episode_steps=10**6)
     if "Nematic" in env_id:
         kw["observe_defects"] = defects
     env = gym.make(env_id, render_mode="rgb_array" if render else None, **kw)
     rng = np.random.default_rng(0)
     env.reset(seed=0)
-    acts = [rng.uniform(-1, 1, env.action_space.shape).astype(np.float32) for _ in range(steps + 1)]
+    acts = [rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
+            for _ in range(steps + 1)]
     env.step(acts[-1])
     it = iter(acts)
 
@@ -55,7 +58,7 @@ def env_rate(env_id, n, defects, effects, steps, render=False):
 
 
 def sim_rate(n, effects, steps):
-    sim = vertex_env.Simulation(vertex_env.Scene(nx=n, ny=n, effects=effects))
+    sim = vertex_env.Simulation(vertex_env.Scene(nx=n, ny=n, effects=effects, dt=0.05))
     sim.run(1.0)
     return timed(lambda: sim.run(1.0), steps)
 
@@ -78,12 +81,12 @@ def main():
         for name, effects in sets.items():
             row("sim only", n, name, "-", sim_rate(n, effects, steps))
             for defects in (False, True):
-                row("Nematic-v0", n, name, "yes" if defects else "no",
-                    env_rate("vertex_env/Nematic-v0", n, defects, effects, steps))
-        row("DefectPlacement-v0", n, "paper", "yes",
-            env_rate("vertex_env/DefectPlacement-v0", n, True, EFFECT_SETS["paper"], steps))
-        row("Nematic-v0 + render()", n, "paper", "yes",
-            env_rate("vertex_env/Nematic-v0", n, True, EFFECT_SETS["paper"], steps, True))
+                row("Nematic-v1", n, name, "yes" if defects else "no",
+                    env_rate("vertex_env/Nematic-v1", n, defects, effects, steps))
+        row("DefectPlacement-v1", n, "paper", "yes",
+            env_rate("vertex_env/DefectPlacement-v1", n, True, EFFECT_SETS["paper"], steps))
+        row("Nematic-v1 + render()", n, "paper", "yes",
+            env_rate("vertex_env/Nematic-v1", n, True, EFFECT_SETS["paper"], steps, True))
 
 
 if __name__ == "__main__":

@@ -2,17 +2,18 @@
 
     python examples/constant_zeta_baseline.py [--seeds 8]
 
-For Nematic-v0 (and NematicDirected-v0) and DefectPlacement-v0 at their defaults, and for a few
-constant actions (0 = zeta -0.18, the scene's value; -1 = -0.36; +1 = 0, passive), prints the
-mean over seeds of the episode return, of S (S_direction for the directed variant) at the start, middle and end of the episode, and the
-DefectPlacement success fraction. A controller is worth something when it beats these rows.
+For Nematic-v1 (and NematicDirected-v1) and DefectPlacement-v1 at their defaults, and for a
+few constant actions (0 = zeta -0.18, the scene's value; -1 = -0.36; +1 = 0, passive), prints
+the mean over seeds of the episode return, of S (S_direction for the directed variant) at the
+start, middle and end of the episode, and the DefectPlacement success fraction. A controller is
+worth something when it beats these rows.
 """
 import argparse
 
 import gymnasium as gym
 import numpy as np
 
-import vertex_env  # noqa: F401
+import vertex_env.envs  # noqa: F401  (registers the ids)
 
 
 def episode(env_id, seed, action_value, **kw):
@@ -33,9 +34,9 @@ def episode(env_id, seed, action_value, **kw):
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--seeds", type=int, default=8)
-    p.add_argument("--env", nargs="*", default=["vertex_env/Nematic-v0",
-                                                "vertex_env/NematicDirected-v0",
-                                                "vertex_env/DefectPlacement-v0"])
+    p.add_argument("--env", nargs="*", default=["vertex_env/Nematic-v1",
+                                                "vertex_env/NematicDirected-v1",
+                                                "vertex_env/DefectPlacement-v1"])
     args = p.parse_args()
     print("| env | action (zeta) | return | S(0) | S(T/2) | S(T) | success |")
     print("|---|---|---|---|---|---|---|")
@@ -43,9 +44,7 @@ def main():
         for value, zeta in ((0.0, -0.18), (-1.0, -0.36), (1.0, 0.0)):
             rets, Ss, succ = [], [], []
             for seed in range(args.seeds):
-                ret, S, sc, info = episode(env_id, seed, value,
-                                           **({"observe_defects": False}
-                                              if "Nematic" in env_id else {}))
+                ret, S, sc, info = episode(env_id, seed, value)
                 rets.append(ret)
                 Ss.append(S)
                 succ.append(sc)

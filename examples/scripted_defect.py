@@ -1,15 +1,17 @@
-"""Drive ``vertex_env/DefectPlacement-v0`` with a hand-written zeta pattern and save a GIF.
+"""Drive ``vertex_env/DefectPlacement-v1`` with a hand-written zeta pattern and save a GIF.
 
-A 24 x 24 tissue (p0 = 3.2). The pattern: a disk of strong activity (zeta = -0.36, action -1) of radius ``--radius`` around
-the target, passive tissue (zeta = 0, action +1) outside. At the border between active and
-passive tissue the directors of the active cells turn tangential to the border, so the disk
-tends to wrap its directors around the centre: a +1 vortex near the target. The per-cell
+A 24 x 24 tissue (p0 = 3.2). The pattern: a disk of strong activity (zeta = -0.36, action -1)
+of radius ``--radius`` around the target, passive tissue (zeta = 0, action +1) outside. At the
+border between active and passive tissue the directors of the active cells turn tangential to
+the border, so the disk tends to wrap its directors around the centre: a +1 vortex near the
+target. The per-cell
 action mode is used, and the disk is recomputed every step from the cells' current centres,
 so it stays fixed in space while the cells flow.
 
-It is a nudge, not a recipe: over 6 seeds (``--evaluate 6``) a +1 defect sits within 2 length
-units of the target during 30% of the steps 30..100 with the disk, 9% with uniform zeta =
--0.18, with a large spread between seeds (0.03 to 0.7). On smaller boxes (16 x 16) +1 defects
+It is a nudge, not a recipe: on the removed -v0 env (dt = 0.01, fresh lattices at reset) over
+6 seeds (``--evaluate 6``) a +1 defect sat within 2 length units of the target during 30% of
+the steps 30..100 with the disk, 9% with uniform zeta = -0.18, with a large spread between
+seeds (0.03 to 0.7); not measured again on -v1. On smaller boxes (16 x 16) +1 defects
 are common everywhere and the pattern makes no difference; finding better ones is the task.
 
     python examples/scripted_defect.py                      # writes scripted_defect.gif
@@ -25,27 +27,29 @@ import argparse
 import gymnasium as gym
 import numpy as np
 
-import vertex_env  # noqa: F401  (registers the ids)
+import vertex_env.envs  # noqa: F401  (registers the ids)
 
 
 def disk_action(env, radius):
     """Per-cell action: -1 (most active) for cells within ``radius`` of the target, else +1."""
     u = env.unwrapped
     box = u.sim.box
-    d = np.mod(u.sim.geometry().centre, box) - u.target
+    d = np.mod(u.sim.geometry().centre, box) - u.episode_parameters["target"]
     d -= box * np.round(d / box)
     inside = np.hypot(d[:, 0], d[:, 1]) < radius
     return np.where(inside, -1.0, 1.0).astype(np.float32)
 
 
 def run(seed, target, radius, steps, size, pattern=True, frames=None, verbose=False):
-    env = gym.make("vertex_env/DefectPlacement-v0", action_mode="cells", target=target,
-                   nx=size, ny=size,
-                   episode_steps=steps, render_mode="rgb_array" if frames is not None else None)
+    env = gym.make("vertex_env/DefectPlacement-v1", action_mode="cells", target=target,
+                   nx=size, ny=size, max_episode_steps=steps,
+                   render_mode="rgb_array" if frames is not None else None)
     obs, info = env.reset(seed=seed)
     if frames is not None:
         frames.append(env.render())
-    uniform = env.unwrapped.action_for_zeta(env.unwrapped.sim.scene.zeta)
+    u = env.unwrapped
+    uniform = np.full(env.action_space.shape, u.zeta_map.normalised(u.sim.scene.zeta),
+                      np.float32)
     total, near = 0.0, []
     for k in range(steps):
         action = disk_action(env, radius) if pattern else uniform

@@ -7,21 +7,17 @@ Main names: ``Scene`` (parameters, effects, numerics), ``Simulation`` (state and
 ``import vertex_env`` loads the simulator and the observables only: no gymnasium, pettingzoo,
 torch or dask. The environments (``vertex_env.envs``, ``vertex_env.marl``; the ``[rl]`` extra)
 load on first use: ``vertex_env.parallel_env``, ``vertex_env.env`` and
-``vertex_env.register_envs`` are looked up on demand, and the Gymnasium ids
-(``vertex_env/Nematic-v0`` ...) are registered as soon as gymnasium is imported
-(``vertex_env.registration``).
+``vertex_env.register_envs`` are looked up on demand. The Gymnasium ids
+(``vertex_env/Nematic-v1`` ...) are registered by ``import vertex_env.envs``.
 """
 from ._numba_cache import configure as _configure_numba_cache
 
 _configure_numba_cache()
 
-from . import registration as _registration  # noqa: E402
 from .io import CheckpointError  # noqa: E402
 from .mesh import InvalidTilingError, TopologyError  # noqa: E402
 from .scene import Scene, SceneError  # noqa: E402
 from .simulation import Energy, KernelState, NumericalInstabilityError, Simulation  # noqa: E402
-
-_registration.register_when_gymnasium_loads()
 
 __version__ = "0.1.0"
 __all__ = ["Scene", "SceneError", "Simulation", "Energy", "KernelState",

@@ -1,12 +1,12 @@
 # PPO hyperparameters per task, in the format of rl-baselines3-zoo's hyperparams/*.yml: one
-# entry per Gymnasium id (``default`` for the others); ``n_envs`` env copies (for the -v1 ids:
+# entry per Gymnasium id (``default`` for the others); ``n_envs`` env copies (the
 # replicas of one native vector env), ``n_timesteps``, ``policy``, ``normalize`` (VecNormalize:
 # true, or "dict(norm_obs=True, norm_reward=False)"), ``env_kwargs`` (options of the env) and
 # every other key a keyword argument of the SB3 class (``policy_kwargs`` and schedules such as
 # ``lin_3e-4`` as in the zoo). ``train.py --hyperparams '{...}'`` overrides single keys.
 # Not tuned: starting points that train in minutes on two cores (see docs/training.md).
 
-# the ids without an entry (the -v0 ones): what train.py used before the YAML files
+# the ids without an entry: what train.py used before the YAML files
 default:
   n_envs: 2
   n_timesteps: !!float 1e5

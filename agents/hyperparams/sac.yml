@@ -1,7 +1,7 @@
 # SAC hyperparameters per task (rl-baselines3-zoo format; see ppo.yml for the keys).
 # Not tuned.
 
-# the ids without an entry (the -v0 ones): what train.py used before the YAML files
+# the ids without an entry: what train.py used before the YAML files
 default:
   n_envs: 2
   n_timesteps: !!float 1e5

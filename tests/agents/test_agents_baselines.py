@@ -5,16 +5,26 @@ import numpy as np
 import pytest
 
 import vertex_env
+import vertex_env.envs  # noqa: F401  (registers the ids)
 from agents import ConstantZeta, EnvSpec, FeedbackController, RandomZeta, compare, make_policy
 
-SMALL = dict(nx=8, ny=8, episode_steps=4)
+SMALL = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5, max_episode_steps=4)
 
 
-def single(env_id="vertex_env/Nematic-v0", **kw):
+@pytest.fixture(autouse=True, scope="module")
+def _banks(tmp_path_factory):
+    """Banks of start states made here go to a fresh folder."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("VERTEX_ENV_BANK_DIR", str(tmp_path_factory.mktemp("banks")))
+    yield
+    mp.undo()
+
+
+def single(env_id="vertex_env/Nematic-v1", **kw):
     return gym.make(env_id, **{**SMALL, **kw})
 
 
-def marl(env_id="vertex_env/Nematic-v0", **kw):
+def marl(env_id="vertex_env/Nematic-v1", **kw):
     return vertex_env.parallel_env(env_id, **{**SMALL, **kw})
 
 
@@ -57,7 +67,7 @@ def test_feedback_more_activity_where_order_is_low():
     q = np.zeros((4, 4))
     q[0, 0], q[1, 2], q[3, 3] = 1.0, 0.25, 0.5
     a = pol.act(_nematic_obs(env, q))
-    zeta = env.unwrapped.zeta_for_action(a)
+    zeta = env.unwrapped.zeta_map.zeta(a)
     assert np.isclose(zeta[0, 0], -0.18) and np.isclose(zeta[3, 3], -0.18)  # ordered: calm
     assert np.isclose(zeta[1, 2], -0.27)  # half way
     assert np.isclose(zeta[2, 2], -0.36)  # disordered: most active
@@ -69,7 +79,7 @@ def test_feedback_more_activity_where_order_is_low():
 
 
 def test_feedback_directed_reads_the_direction():
-    env = single("vertex_env/NematicDirected-v0", flat=False, direction=np.pi / 2)
+    env = single("vertex_env/NematicDirected-v1", flat=False, direction=np.pi / 2)
     pol = FeedbackController(EnvSpec.of(env))
     obs = _nematic_obs(env, np.ones((4, 4)))  # ordered along x ...
     obs["direction"][:] = (-1.0, 0.0)          # ... but y is requested: order 0, most active
@@ -79,7 +89,7 @@ def test_feedback_directed_reads_the_direction():
 
 
 def test_feedback_placement_disk_around_the_target():
-    env = single("vertex_env/DefectPlacement-v0", flat=False, nx=12, ny=12)
+    env = single("vertex_env/DefectPlacement-v1", flat=False, nx=12, ny=12)
     pol = FeedbackController(EnvSpec.of(env), radius=4.0)
     obs = {k: np.zeros(s.shape, np.float32) for k, s in
            env.unwrapped.dict_observation_space.spaces.items()}
@@ -89,8 +99,9 @@ def test_feedback_placement_disk_around_the_target():
     assert a[0, 0] == 1.0 and a[3, 0] == 1.0  # far away: passive
 
 
-@pytest.mark.parametrize("env_id", ["vertex_env/Nematic-v0", "vertex_env/NematicDirected-v0",
-                                    "vertex_env/DefectPlacement-v0"])
+@pytest.mark.parametrize("env_id", ["vertex_env/Nematic-v1", "vertex_env/NematicDirected-v1",
+                                    "vertex_env/DefectPlacement-v1",
+                                    "vertex_env/Disturbance-v1"])
 def test_routes_agree(env_id):
     """Every baseline drives the same tissue through the same zeta in both routes."""
     seeds = (0, 1)

@@ -1,4 +1,6 @@
-"""The evaluation harness: intervals, measures, tables, files."""
+"""The evaluation harness: intervals, measures, tables, files; the command; the split modules
+(``agents.rollouts``, ``stats``, ``loading``, ``reports``, ``plots``) behind the names of
+``agents.evaluation``."""
 import csv
 import json
 import math
@@ -9,7 +11,16 @@ import pytest
 from agents import Policy, evaluate
 from agents import evaluation as ev
 
-SMALL = dict(nx=8, ny=8, episode_steps=3)
+SMALL = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5, max_episode_steps=3)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _banks(tmp_path_factory):
+    """Banks of start states made here go to a fresh folder."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("VERTEX_ENV_BANK_DIR", str(tmp_path_factory.mktemp("banks")))
+    yield
+    mp.undo()
 
 
 def test_mean_ci_is_the_student_t_interval():
@@ -25,12 +36,12 @@ def test_mean_ci_is_the_student_t_interval():
 
 
 def test_evaluate_measures_and_seeds():
-    r = evaluate("constant", "vertex_env/DefectPlacement-v0", SMALL, seeds=(3, 4, 5))
+    r = evaluate("constant", "vertex_env/DefectPlacement-v1", SMALL, seeds=(3, 4, 5))
     assert [e["seed"] for e in r.episodes] == [3, 4, 5]
     for e in r.episodes:
         assert e["steps"] == 3 and e["failed"] == 0.0
         assert np.isfinite(e["final_distance"])  # no +1 defect: half the box diagonal
-    again = evaluate("constant", "vertex_env/DefectPlacement-v0", SMALL, seeds=(3, 4, 5))
+    again = evaluate("constant", "vertex_env/DefectPlacement-v1", SMALL, seeds=(3, 4, 5))
     assert again.episodes == r.episodes
     assert set(r.summary) == set(ev.MEASURES)
 
@@ -44,13 +55,14 @@ def test_custom_policy_object():
 
     from agents import EnvSpec
 
-    r = evaluate(lambda env: Passive(EnvSpec.of(env)), "vertex_env/Nematic-v0", SMALL, seeds=(0,))
+    r = evaluate(lambda env: Passive(EnvSpec.of(env)), "vertex_env/Nematic-v1", SMALL,
+                 seeds=(0,))
     assert r.policy == "passive" and len(r.episodes) == 1
 
 
 def test_reports(tmp_path):
     results = ev.compare({"constant": "constant", "random": "random"},
-                         "vertex_env/NematicDirected-v0", SMALL, seeds=(0, 1, 2))
+                         "vertex_env/NematicDirected-v1", SMALL, seeds=(0, 1, 2))
     table = ev.markdown_table(results)
     assert table.count("\n") == 4 and "final_S_direction" in table and "[" in table
     assert "final_distance" not in table  # no target in this task
@@ -66,8 +78,9 @@ def test_reports(tmp_path):
 
 
 def test_command_line(tmp_path, capsys):
-    ev.main(["--env", "vertex_env/Nematic-v0", "--nx", "8", "--ny", "8", "--episode-steps", "2",
-             "--episodes", "2", "--baselines", "constant", "feedback", "--out", str(tmp_path)])
+    ev.main(["--env", "vertex_env/Nematic-v1", "--nx", "8", "--ny", "8", "--max-episode-steps",
+             "2", "--env-kwargs", '{"warmup": 5.0, "bank_size": 4}', "--episodes", "2",
+             "--baselines", "constant", "feedback", "--out", str(tmp_path)])
     assert "| constant | 2 |" in capsys.readouterr().out
     assert (tmp_path / "evaluation.png").exists()
 
@@ -77,3 +90,20 @@ def test_load_sb3_refuses_other_files(tmp_path):
     bad.write_bytes(b"not a model")
     with pytest.raises(ValueError, match="not a PPO or SAC"):
         ev.load_sb3(bad)
+
+
+def test_the_command_module_keeps_the_names_of_the_split_modules():
+    """``agents.evaluation`` was the whole harness: its names stay importable from it."""
+    from agents import loading, plots, reports, rollouts, stats
+
+    former = {rollouts: ["make_env", "policy_step", "run_episode", "Result", "evaluate",
+                         "compare", "parse_seeds", "DEFAULT_SEEDS", "MEASURES"],
+              stats: ["t_quantile_975", "mean_ci", "success_interval", "paired_differences",
+                      "paired_rows"],
+              loading: ["load_sb3", "sb3_policy", "load_run", "stats_beside", "run_config_of"],
+              reports: ["paired_table", "fmt_ci", "markdown_table", "write_csv", "write_report"],
+              plots: ["plot", "plot_paired"]}
+    for module, names in former.items():
+        for name in names:
+            assert getattr(ev, name) is getattr(module, name), name
+    assert ev.DEFAULT_ID == "vertex_env/Nematic-v1"

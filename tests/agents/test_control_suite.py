@@ -8,7 +8,9 @@ from scipy import stats
 
 from agents.baselines import EnvSpec
 from agents.controllers import DisturbanceFeedback, OpenLoop, open_loop_basis, switch
-from agents.evaluation import Result, paired_differences, paired_table, parse_seeds
+from agents.reports import paired_table
+from agents.rollouts import Result, parse_seeds
+from agents.stats import paired_differences
 
 
 def spec(grid=(8, 8), regions=(4, 4)):
@@ -117,7 +119,8 @@ def test_paired_differences_pair_by_seed():
     assert iv.low > 0  # paired: clearly positive; unpaired the spread of 5 would hide it
     welch = stats.ttest_ind(a, b, equal_var=False).confidence_interval(0.95)
     assert welch.low < 0 < iv.low
-    assert "| a - b |" in paired_table([ra, rb], ["b"]) and "| yes |" in paired_table([ra, rb], ["b"])
+    table = paired_table([ra, rb], ["b"])
+    assert "| a - b |" in table and "| yes |" in table
     with pytest.raises(ValueError):
         paired_differences([ra, _result("c", a, range(30))], "c")
 
@@ -127,7 +130,8 @@ def test_paired_forest_plot_draws_every_row(tmp_path):
     pair of two references once; the plot is written; an unknown reference is refused."""
     import matplotlib.image as mpimg
 
-    from agents.evaluation import paired_rows, plot_paired
+    from agents.plots import plot_paired
+    from agents.stats import paired_rows
 
     seeds = list(range(10))
     rs = [_result(n, np.arange(10.0) + k, seeds) for k, n in enumerate(("ref", "fb", "m/0"))]

@@ -29,8 +29,8 @@ def test_multi_agent_demonstration_gives_each_agent_its_regions_action():
     """The expert acts on the whole tissue; agent k's target is its region's action, and the
     multi-agent episode is the one the expert plays on the single-agent env (same zeta)."""
     from agents.baselines import EnvSpec, Policy
-    from agents.evaluation import make_env
     from agents.imitation import expert_data_marl
+    from agents.rollouts import make_env
 
     kw = dict(nx=8, ny=8, warmup=5.0, bank_size=2, control_interval=0.5)
 
@@ -131,8 +131,8 @@ def test_a_trained_model_demonstrates_what_it_plays(tmp_path):
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.evaluation import make_env
     from agents.imitation import expert_of
+    from agents.rollouts import make_env
     from vertex_env.envs import factory
 
     task = "vertex_env/Disturbance-v1"

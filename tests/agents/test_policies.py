@@ -11,7 +11,7 @@ from agents.policies import RegionConvPolicy, grid_layout
 def policy():
     import gymnasium as gym
 
-    import vertex_env  # noqa: F401
+    import vertex_env.envs  # noqa: F401  (registers the ids)
 
     env = gym.make("vertex_env/Disturbance-v1", flat=True)
     torch.manual_seed(0)
@@ -57,8 +57,8 @@ def test_actions_are_local(policy):
 def test_window_policy_gives_each_agent_its_region_action(policy):
     """The multi-agent route's actor with the single-agent actor's weights: on the windows of
     one tissue state, every agent's mean action equals its region's (no normalisation)."""
-    from agents.evaluation import make_env
     from agents.policies import WindowConvPolicy
+    from agents.rollouts import make_env
 
     pol, env = policy
     marl = make_env("vertex_env/Disturbance-v1", {}, marl=True, marl_kwargs={"flat": True})

@@ -8,8 +8,11 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from agents import evaluation as ev  # noqa: E402
-from agents import training  # noqa: E402
+from agents import (  # noqa: E402
+    loading,
+    rollouts,
+    training,  # noqa: E402
+)
 
 
 class _Model:
@@ -27,8 +30,8 @@ class _Model:
 @pytest.mark.parametrize("start_candidate, kept", [(True, [0]), (False, [10, 30])])
 def test_the_start_is_a_candidate_only_when_asked(tmp_path, monkeypatch, start_candidate, kept):
     scores = iter([5.0, 4.0, 3.0, 4.5])  # the start scores best
-    monkeypatch.setattr(ev, "sb3_policy", lambda *a, **k: None)
-    monkeypatch.setattr(ev, "evaluate", lambda *a, **k: SimpleNamespace(
+    monkeypatch.setattr(loading, "sb3_policy", lambda *a, **k: None)
+    monkeypatch.setattr(rollouts, "evaluate", lambda *a, **k: SimpleNamespace(
         episodes=[{"return": next(scores), "steps": 50}]))
     cb = training.HarnessValidation("vertex_env/TwoDisturbances-v1", {}, [2000], 1, tmp_path,
                                     start_candidate=start_candidate)

@@ -3,41 +3,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import vertex_env  # noqa: F401  (registers the ids)
+from vertex_env.envs import ENV_IDS
 
-IDS = ("vertex_env/Nematic-v0", "vertex_env/NematicDirected-v0", "vertex_env/DefectPlacement-v0")
-SMALL = dict(nx=8, ny=8, episode_steps=6)
-
-
-def make(env_id="vertex_env/Nematic-v0", **kw):
-    return gym.make(env_id, **{**SMALL, **kw})
-
-
-def actions(env, n, seed=0):
-    rng = np.random.default_rng(seed)
-    shape = env.action_space.shape
-    return [rng.uniform(-1, 1, shape).astype(np.float32) for _ in range(n)]
-
-
-def assert_same_obs(a, b):
-    if isinstance(a, dict):
-        assert a.keys() == b.keys()
-        for k in a:
-            assert np.array_equal(a[k], b[k]), k
-    else:
-        assert np.array_equal(a, b)
-
-
-@pytest.fixture(params=IDS)
-def env_id(request):
-    return request.param
-
-
-# ---------------------------------------------------------------------------- v1
-V1_IDS = ("vertex_env/Nematic-v1", "vertex_env/NematicDirected-v1",
-          "vertex_env/DefectPlacement-v1", "vertex_env/Disturbance-v1")
+IDS = tuple(ENV_IDS)  # every registered id
 # 8 x 8 tissues, a 4-state bank warmed up for 5 time units, half-unit control steps
-SMALL_V1 = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5)
+SMALL = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5)
 
 
 @pytest.fixture(autouse=True, scope="session")
@@ -55,12 +25,12 @@ def _bank_dir(tmp_path_factory):
         os.environ["VERTEX_ENV_BANK_DIR"] = old
 
 
-def make_v1(env_id="vertex_env/Nematic-v1", **kw):
-    return gym.make(env_id, **{**SMALL_V1, **kw})
+def make(env_id="vertex_env/Nematic-v1", **kw):
+    return gym.make(env_id, **{**SMALL, **kw})
 
 
-@pytest.fixture(params=V1_IDS)
-def v1_id(request):
+@pytest.fixture(params=IDS)
+def env_id(request):
     return request.param
 
 

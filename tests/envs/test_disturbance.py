@@ -3,11 +3,11 @@ difference from the same task without it."""
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import SMALL_V1, same
+from conftest import SMALL, same
 
 from vertex_env.envs import ConfigError, ZetaMap
 
-KW = dict(SMALL_V1, onset=(2, 3), patch_radius=2.0)
+KW = dict(SMALL, onset=(2, 3), patch_radius=2.0)
 
 
 def make(**kw):

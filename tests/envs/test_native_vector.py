@@ -4,10 +4,10 @@
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import SMALL_V1, V1_IDS, same
+from conftest import IDS, SMALL, same
 from gymnasium.vector import AutoresetMode
 
-import vertex_env  # noqa: F401
+import vertex_env.envs  # noqa: F401  (registers the ids)
 from vertex_env.envs import ConfigError
 from vertex_env.envs.native_vector import VertexVectorEnv
 
@@ -15,7 +15,7 @@ MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP]
 
 
 def _pair(env_id, n, mode, horizon=3, **kw):
-    kw = {**SMALL_V1, **kw}
+    kw = {**SMALL, **kw}
     sync = gym.make_vec(env_id, n, vectorization_mode="sync", max_episode_steps=horizon,
                         vector_kwargs={"autoreset_mode": mode}, **kw)
     native = gym.make_vec(env_id, n, vectorization_mode="vector_entry_point",
@@ -25,7 +25,7 @@ def _pair(env_id, n, mode, horizon=3, **kw):
 
 @pytest.mark.parametrize("flat", [False, True])
 @pytest.mark.parametrize("mode", MODES)
-@pytest.mark.parametrize("env_id", V1_IDS)
+@pytest.mark.parametrize("env_id", IDS)
 def test_native_equals_sync(env_id, mode, flat):
     sync, native = _pair(env_id, 3, mode, flat=flat)
     assert isinstance(native.unwrapped, VertexVectorEnv)
@@ -67,7 +67,7 @@ def test_make_vec_in_every_mode_gives_the_same():
     outs = []
     for mode in ("sync", "async", "vector_entry_point"):
         envs = gym.make_vec("vertex_env/Nematic-v1", 2, vectorization_mode=mode, flat=True,
-                            **SMALL_V1)
+                            **SMALL)
         run = [envs.reset(seed=3)[0]]
         a = np.full(envs.action_space.shape, 0.5, np.float32)
         for _ in range(3):
@@ -90,21 +90,21 @@ def test_bad_actions_raise_before_any_tissue_moves():
             native.step(a)
     assert [s.t for s in native.unwrapped.sims] == before
     with pytest.raises(ValueError, match="num_envs"):
-        VertexVectorEnv(0, **SMALL_V1)
+        VertexVectorEnv(0, **SMALL)
 
 
 def test_per_env_wrappers_are_refused_and_vector_wrappers_honoured():
     with pytest.raises(gym.error.Error, match="wrappers"):
         gym.make_vec("vertex_env/Nematic-v1", 2, vectorization_mode="vector_entry_point",
-                     wrappers=[gym.wrappers.ClipAction], **SMALL_V1)
+                     wrappers=[gym.wrappers.ClipAction], **SMALL)
     with pytest.raises(ConfigError, match="wrappers"):
-        VertexVectorEnv(2, wrappers=[gym.wrappers.ClipAction], **SMALL_V1)
+        VertexVectorEnv(2, wrappers=[gym.wrappers.ClipAction], **SMALL)
     sync = gym.make_vec("vertex_env/Nematic-v1", 2, vectorization_mode="sync", flat=True,
                         wrappers=[lambda e: gym.wrappers.RescaleAction(e, 0.0, 1.0)],
-                        **SMALL_V1)
+                        **SMALL)
     native = gym.wrappers.vector.RescaleAction(
         gym.make_vec("vertex_env/Nematic-v1", 2, vectorization_mode="vector_entry_point",
-                     flat=True, **SMALL_V1), 0.0, 1.0)
+                     flat=True, **SMALL), 0.0, 1.0)
     same(sync.reset(seed=2), native.reset(seed=2))
     a = np.full(sync.action_space.shape, 0.25, np.float32)  # zeta near the active end
     for _ in range(2):

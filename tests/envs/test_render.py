@@ -10,7 +10,8 @@ from vertex_env.envs.render import fill_polygons
 def test_rgb_array_frame(env_id):
     env = make(env_id, render_mode="rgb_array")
     env.reset(seed=0)
-    env.step(np.full(env.action_space.shape, -1.0, np.float32))
+    shape = env.action_space.shape
+    env.step(np.linspace(-1.0, 1.0, int(np.prod(shape))).reshape(shape).astype(np.float32))
     frame = env.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
     assert frame.shape[0] % 2 == 0 and frame.shape[1] == 240  # 30 px per column, min 240

@@ -4,17 +4,17 @@ reset_infos, seeds."""
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import SMALL_V1, V1_IDS, same
+from conftest import IDS, SMALL, same
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-import vertex_env  # noqa: F401
+import vertex_env.envs  # noqa: F401  (registers the ids)
 from vertex_env.envs.sb3 import SB3VecEnv, make_sb3_vec_env
 
 
 @pytest.mark.parametrize("flat", [True, False])
-@pytest.mark.parametrize("env_id", V1_IDS)
+@pytest.mark.parametrize("env_id", IDS)
 def test_sb3_vec_env_equals_dummy_vec_env(env_id, flat):
-    kw = {**SMALL_V1, "flat": flat}
+    kw = {**SMALL, "flat": flat}
     dummy = DummyVecEnv([lambda: gym.make(env_id, max_episode_steps=3, **kw)] * 3)
     native = make_sb3_vec_env(env_id, 3, max_episode_steps=3, **kw)
     dummy.seed(9)
@@ -30,6 +30,6 @@ def test_sb3_vec_env_equals_dummy_vec_env(env_id, flat):
 
 def test_sb3_vec_env_needs_same_step_autoreset():
     venv = gym.make_vec("vertex_env/Nematic-v1", 2, vectorization_mode="vector_entry_point",
-                        **SMALL_V1)
+                        **SMALL)
     with pytest.raises(ValueError, match="SAME_STEP"):
         SB3VecEnv(venv)

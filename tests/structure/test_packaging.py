@@ -14,7 +14,8 @@ HEAVY = ("gymnasium", "pettingzoo", "torch", "stable_baselines3", "tensorboard",
 
 def _loaded_after(code):
     """Top-level modules in ``sys.modules`` after running ``code`` in a fresh interpreter."""
-    probe = code + "\nimport sys, json\nprint(json.dumps(sorted({m.split('.')[0] for m in sys.modules})))"
+    probe = code + ("\nimport sys, json\n"
+                    "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules})))")
     env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env,
                          cwd=ROOT, timeout=600, check=True)
@@ -27,15 +28,29 @@ def test_import_vertex_env_loads_no_rl_or_cluster_package():
     assert not loaded & set(HEAVY), loaded & set(HEAVY)
 
 
-def test_the_gymnasium_ids_appear_when_gymnasium_is_imported():
-    # a look-up that does not import (as ``vertex-env bench`` does) must not spend the hook
-    code = ("import vertex_env, importlib.util\nassert importlib.util.find_spec('gymnasium')\n"
-            "import gymnasium\n"
-            "assert 'vertex_env/Nematic-v0' in gymnasium.registry\n"
-            "assert 'vertex_env/DefectPlacement-v0' in gymnasium.registry\n"
+def test_import_vertex_env_envs_registers_the_ids():
+    # the documented one-liner; ``import vertex_env`` alone registers nothing
+    code = ("import vertex_env, gymnasium\n"
+            "assert not any(k.startswith('vertex_env/') for k in gymnasium.registry)\n"
+            "import vertex_env.envs\n"
+            "assert 'vertex_env/Nematic-v1' in gymnasium.registry\n"
+            "assert 'vertex_env/DefectPlacement-v1' in gymnasium.registry\n"
             "assert callable(vertex_env.parallel_env) and callable(vertex_env.env)\n")
     loaded = _loaded_after(code)
     assert "pettingzoo" in loaded  # vertex_env.parallel_env was looked up: marl loaded then
+
+
+def test_gymnasium_make_with_the_module_prefix_needs_no_import():
+    _loaded_after("import gymnasium\n"
+                  "env = gymnasium.make('vertex_env.envs:vertex_env/Nematic-v1', nx=4, ny=4, "
+                  "start='lattice', warmup=0.0)\n"
+                  "assert 'vertex_env/TwoDisturbances-v1' in gymnasium.registry\n")
+
+
+def test_the_registry_is_light_and_below_the_envs():
+    loaded = _loaded_after("import vertex_env.registry as r\n"
+                           "assert r.task_id('Nematic-v1') == 'vertex_env/Nematic-v1'\n")
+    assert not loaded & set(HEAVY), loaded & set(HEAVY)
 
 
 def test_vertex_env_run_loads_only_the_base_dependencies(tmp_path):
@@ -65,5 +80,5 @@ def test_dependencies_and_extras():
 
 
 def test_the_ids_are_registered_when_gymnasium_came_first():
-    _loaded_after("import gymnasium\nimport vertex_env\n"
-                  "assert 'vertex_env/NematicDirected-v0' in gymnasium.registry\n")
+    _loaded_after("import gymnasium\nimport vertex_env.envs\n"
+                  "assert 'vertex_env/NematicDirected-v1' in gymnasium.registry\n")

@@ -1,6 +1,6 @@
 """Banks of warmed-up start states: made once per scene, cached on disk, reproducible from a seed.
 
-A ``-v1`` environment starts its episodes from a tissue that has already left the artificial
+An environment starts its episodes from a tissue that has already left the artificial
 perturbed lattice: state ``i`` of the bank is the paper's perturbed hexagonal lattice of the
 scene seeded with ``seeds[i]`` (drawn from ``numpy.random.default_rng(bank_seed)``), run for
 ``warmup`` time units at the scene's uniform zeta. A reset copies one of them into the env's
@@ -49,14 +49,14 @@ def bank_root() -> Path:
 
 
 def core_digest() -> str:
-    """sha1 of the simulator's sources (every module of the package but the envs and the
-    multi-agent layer): the states of a bank depend on them bit for bit."""
+    """sha1 of the simulator's sources (every module of the package but the envs, the
+    multi-agent layer and the table of ids): the states of a bank depend on them bit for bit."""
     if not _CORE_DIGEST:
         package = Path(__file__).resolve().parent.parent
         digest = hashlib.sha1()
         for path in sorted(package.rglob("*.py")):
             rel = path.relative_to(package)
-            if rel.parts[0] in ("envs", "marl"):
+            if rel.parts[0] in ("envs", "marl", "registry.py"):  # no physics there
                 continue
             digest.update(str(rel).encode())
             digest.update(path.read_bytes())

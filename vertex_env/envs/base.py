@@ -1,67 +1,99 @@
-"""``VertexEnv``: what the vertex-model environments share.
+"""``VertexEnv``: the base of the task environments (``nematic.NematicEnv``,
+``defect_placement.DefectPlacementEnv``, ``disturbance.DisturbanceEnv``); ``NematicEnv``'s
+docstring documents them.
 
-Owns the episode loop (reset, action -> per-cell zeta, run one control interval, observe),
-the spaces, the failure path and rendering. A task (``nematic.py``, ``defect_placement.py``)
-adds its config keys, its observation extras and its reward terms through the hooks at the end
-of the class. Never changes the core: it drives a ``vertex_env.Simulation`` through its public
-API (``set_zeta``, ``run``, ``geometry``) and the observables.
+Their design, and why:
 
-Buffers: the coarse-graining writes into arrays allocated once per env (``_obs``); ``step``
-returns copies, so an observation a caller keeps is never overwritten by a later step.
+* Euler ``dt = 0.05`` by default instead of the paper's 0.01: the project's accuracy study
+  (``docs/accuracy/``, README "Accuracy") finds Euler dt = 0.05 within the ensemble error of
+  the converged reference for S, <q>, the +1 defect count and the T1 rate at 16x16 (24 seeds)
+  and 32x32 (6 seeds), at a fifth of the cost; dt = 0.1 is not (the T1 rate drops).
+* Episodes start from a bank of warmed-up states (``bank.StartBank``): made once, cached on
+  disk, reproducible from ``bank_seed``; a reset copies one in place.
+* The horizon is registered (``max_episode_steps``: Gymnasium's ``TimeLimit`` truncates); the
+  env itself never truncates, and terminates only on a numerical failure. Time is therefore not
+  observed: the dynamics and rewards do not depend on it, and the horizon is a cut of an
+  unbounded task, not part of it (observing the time would make the cut part of the state).
+* One compiled measurement pass per control step (``measure``), observations written in place
+  into one flat buffer (the Dict's arrays are views of one array per observation), the T1 count
+  from a running tally, and a cheap defect observation: the ``charge`` grid, the exact charges
+  of the three-cell loops (``observables.fine_charges``) summed per bin.
+* A native vector env (``gymnasium.make_vec(id, num_envs=B,
+  vectorization_mode="vector_entry_point")``, ``native_vector.VertexVectorEnv``) steps B
+  tissues in a few compiled calls.
+
+The step is ``StepEngine`` (``engine``) with one replica; the task classes add their parts as
+class methods (``task_*``), which the vector env calls for all its replicas at once. The ids
+carry the version (``vertex_env/Nematic-v1``); the -v0 generation was removed (git history).
 """
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..observables import nematic_order
-from ..simulation import NumericalInstabilityError, Simulation
+from . import measure as M
 from .config import (
     COMMON_RULES,
-    SPACE_KEYS,
     ConfigError,
     build_scene,
-    flat_layout,
+    check_bool,
+    check_choice,
+    check_int,
     merge_config,
     whole_steps,
 )
+from .engine import StepEngine, flat_layout
+from .zeta import ZetaMap
 
-MAX_CHARGE = 2.0  # charges in the defect table are clipped to [-2, 2]
-DEFECT_COLUMNS = ("charge", "x", "y", "alignment")
-KIND_CODES = {None: 0, "vortex": 1, "aster": 2}  # the codes of observables.defect_table
-TABLE_DTYPE = np.dtype([("charge", "f8"), ("x", "f8"), ("y", "f8"), ("kind", "i1"),
-                        ("alignment", "f8")])
-
-
-def find_defects(sim) -> np.ndarray:
-    """The paper's defects of ``sim`` as a structured array (``observables.defect_table``: the
-    fields of ``TABLE_DTYPE`` and more). One name here so tests can replace the finder."""
-    from .. import observables
-
-    return observables.defect_table(sim)
+MAX_CHARGE = 2.0
+# options of the removed -v0 envs, refused with their replacement
+REMOVED_OPTIONS = {
+    "episode_steps": "the horizon of an env is registered: gymnasium.make(id, "
+                     "max_episode_steps=N) (default: the id's max_episode_steps)",
+    "fixed_tissue": "use start_index=i (always bank state i) at make time or in reset(options=)",
+}
 
 
-def common_defaults() -> dict:
-    """The options every vertex env has (see the env class docstrings for their meaning)."""
+def _optional_index(name, v):
+    return None if v is None else check_int(name, v, 0, 2**31 - 1)
+
+
+_SHARED = ("control_interval", "warmup", "action_mode", "regions", "region_update", "zeta_range",
+           "grid", "observe_defects", "max_defects", "flat", "failure_penalty", "failure_dir",
+           "render_width")
+BASE_RULES = {
+    **{key: COMMON_RULES[key] for key in _SHARED},
+    "start": lambda n, v: check_choice(n, v, ("bank", "lattice")),
+    "bank_size": lambda n, v: check_int(n, v, 1, 4096),
+    "bank_seed": lambda n, v: check_int(n, v, 0, 2**31 - 1),
+    "start_index": _optional_index,
+    "observe_charge": check_bool,
+}
+RESET_KEYS = ("start_index",)  # what reset(options=) may change for one episode (and task keys)
+
+
+def base_defaults() -> dict:
+    """The options every task env has (see ``NematicEnv`` for their meaning)."""
     return {
-        "scene": {"nx": 16, "ny": 16, "p0": 3.2, "zeta": -0.18},
+        "scene": {"nx": 16, "ny": 16, "p0": 3.2, "zeta": -0.18, "dt": 0.05},
         "control_interval": 1.0,
-        "episode_steps": 50,
-        "warmup": 0.0,
+        "start": "bank",
+        "warmup": 300.0,
+        "bank_size": 64,
+        "bank_seed": 0,
+        "start_index": None,
         "action_mode": "regions",
         "regions": (4, 4),
         "region_update": "step",
         "zeta_range": (-0.36, 0.0),
         "grid": (8, 8),
+        "observe_charge": True,
+        "observe_defects": False,
         "max_defects": 16,
-        "observe_defects": True,
         "flat": False,
-        "fixed_tissue": False,
         "failure_penalty": 1.0,
         "failure_dir": None,
         "render_width": None,
@@ -70,408 +102,248 @@ def common_defaults() -> dict:
 
 
 class VertexEnv(gym.Env):
-    """Base class of the vertex-model environments; see ``NematicEnv`` for the documentation."""
+    """Base of the task environments; ``NematicEnv`` documents them."""
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
     env_name = "vertex_env/Base"
     task_rules: dict = {}
+    task_reset_keys: tuple = ()
 
     # ================================================================== construction
     def __init__(self, render_mode=None, config=None, **kwargs):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(f"render_mode must be None or one of "
                               f"{self.metadata['render_modes']}, got {render_mode!r}")
+        for key in list(kwargs) + list(config or {}):
+            if key in REMOVED_OPTIONS:
+                raise ConfigError(f"{key!r} was an option of the removed -v0 envs: "
+                                  f"{REMOVED_OPTIONS[key]}")
         self.render_mode = render_mode
-        cfg = merge_config(self.default_config(), config, self._rules, "config")
-        cfg = merge_config(cfg, kwargs, self._rules, "make kwargs")
-        self._check_config(cfg)
-        self._make_config = cfg
-        self.config = cfg
-        self._scene = build_scene(cfg)
-        self._build_spaces(cfg)
-        self.sim: Simulation | None = None
-        self._advanced = None  # (failure or None,) of a tissue a vector env advanced in a batch
-        self._renderer = None  # render.TissueRenderer, built on the first render()
-        self._failure = None
-        self._episode = -1
-        self._step_count = 0
+        self.config = self.make_config(config, kwargs)
+        self.engine = StepEngine(type(self), self.config, 1)
+        self.dict_observation_space = self.engine.dict_space
+        self.observation_space = (spaces.flatten_space(self.dict_observation_space)
+                                  if self.config["flat"] else self.dict_observation_space)
+        self.action_space = spaces.Box(-1.0, 1.0, self.engine.action_shape, np.float32)
+        self._renderer = None
+        self._views = None
 
-    @property
-    def name(self) -> str:
-        """The registered id this env was made with (the class default otherwise)."""
-        return self.spec.id if self.spec is not None else self.env_name
-
-    @property
-    def _rules(self) -> dict:
-        """Validators of every option (class-level, so they are never pickled)."""
-        return {**COMMON_RULES, **self.task_rules}
-
-    # ================================================================== public seams
-    # What the multi-agent env, the agents and vector envs read (documented, stable names).
     @classmethod
     def option_rules(cls) -> dict:
         """Validators of every option of this env, by name."""
-        return {**COMMON_RULES, **cls.task_rules}
+        return {**BASE_RULES, **cls.task_rules}
 
     @classmethod
     def option_names(cls) -> set:
-        """Every option name ``gymnasium.make`` and ``reset(options=)`` accept (and the scene
-        fields)."""
+        """Every option name ``gymnasium.make`` accepts (plus the scene fields)."""
         return set(cls.option_rules()) | {"scene", "reward_weights"}
 
-    @property
-    def scene(self):
-        """The scene of the current episode (the make-time scene before the first reset)."""
-        return self._scene
-
-    @property
-    def zeta_map(self):
-        """The map between actions and zeta of this env's ``zeta_range`` (``envs.zeta``)."""
-        from .zeta import ZetaMap
-
-        return ZetaMap(self.config["zeta_range"])
-
-    @property
-    def last_measurement(self) -> dict | None:
-        """What the last step (or reset) measured: ``S``, ``director`` (per cell), ``box``,
-        ``defects`` (the finder's table or None) and the task's entries."""
-        return getattr(self, "_prev", None)
-
-    @property
-    def last_defects(self):
-        """The defect table of the last measurement (None when the finder did not run)."""
-        return getattr(self, "_last_defects", None)
-
-    def bin_cells(self, shape) -> np.ndarray:
-        """Flat bin index (row = y, column = x) of every cell's wrapped centre on a
-        ``shape = (rows, cols)`` grid of the box, at the current state."""
-        return self._bin_cells(shape)
-
-    @property
-    def control_steps(self) -> int:
-        """Integrator steps in one control interval of the current episode."""
-        return self._n_interval
-
-    def zeta_for_step(self, action) -> np.ndarray:
-        """The per-cell zeta that ``step(action)`` would apply (the action checked: a bad one
-        raises ``ValueError``); nothing changes."""
-        return self._cell_zeta(self._check_action(action))
-
-    def advance_externally(self, failure=None) -> None:
-        """Declare that the tissue has already been advanced through the coming step's control
-        interval (by a batch of tissues, ``vector.BatchedVectorEnv``), with ``failure`` its
-        ``NumericalInstabilityError`` or None: the next ``step()`` then only measures."""
-        self._advanced = (failure,)
+    @classmethod
+    def make_config(cls, config=None, kwargs=None) -> dict:
+        """The checked config of make-time ``config`` and ``kwargs`` over ``default_config()``."""
+        cfg = merge_config(cls.default_config(), config, cls.option_rules(), "config")
+        cfg = merge_config(cfg, kwargs, cls.option_rules(), "make kwargs")
+        cls.check_config(cfg)
+        return cfg
 
     @classmethod
     def default_config(cls) -> dict:
-        """Every option with its default (a fresh dict; change it and pass it as ``config``)."""
-        return common_defaults()
+        """Every option with its default (a fresh dict)."""
+        return base_defaults()
 
-    def _check_config(self, cfg):
-        """Rules that involve several keys (run after every merge)."""
+    @classmethod
+    def check_config(cls, cfg):
+        """Rules that involve several options."""
         scene = build_scene(cfg)
-        dt = scene.dt
-        whole_steps("control_interval", cfg["control_interval"], dt, 1)
-        whole_steps("warmup", cfg["warmup"], dt, 0)
+        if scene.integrator == "adaptive":
+            raise ConfigError("integrator: the envs take fixed-step schemes (a control "
+                              "interval is a whole number of steps)")
+        whole_steps("control_interval", cfg["control_interval"], scene.dt, 1)
+        whole_steps("warmup", cfg["warmup"], scene.dt, 0)
         if cfg["action_mode"] == "regions":
             ry, rx = cfg["regions"]
             if ry > scene.ny or rx > scene.nx:
                 raise ConfigError(f"regions = {cfg['regions']} (rows, cols) has more regions "
                                   f"than cells along an axis (ny, nx = {scene.ny}, {scene.nx})")
-        self._check_task_config(cfg, scene)
+        if cfg["start"] == "bank" and cfg["start_index"] is not None \
+                and cfg["start_index"] >= cfg["bank_size"]:
+            raise ConfigError(f"start_index = {cfg['start_index']} must be below bank_size = "
+                              f"{cfg['bank_size']}")
+        cls.task_check_config(cfg, scene)
 
-    # ================================================================== spaces
-    def _build_spaces(self, cfg):
-        scene = self._scene
-        if cfg["action_mode"] == "regions":
-            self._action_shape = tuple(cfg["regions"])
-        else:
-            self._action_shape = (scene.n_cells,)
-        self.action_space = spaces.Box(-1.0, 1.0, self._action_shape, np.float32)
+    @classmethod
+    def build_dict_space(cls, cfg) -> spaces.Dict:
+        """The Dict observation space of a config (keys sorted, as ``spaces.Dict`` keeps them)."""
         gy, gx = cfg["grid"]
         obs = {
             "nematic": spaces.Box(-1.0, 1.0, (2, gy, gx), np.float32),
             "elongation": spaces.Box(0.0, 1.0, (gy, gx), np.float32),
             "zeta": spaces.Box(-1.0, 1.0, (gy, gx), np.float32),
-            "time": spaces.Box(0.0, 1.0, (1,), np.float32),
         }
+        if cfg["observe_charge"]:
+            obs["charge"] = spaces.Box(-MAX_CHARGE, MAX_CHARGE, (gy, gx), np.float32)
         if cfg["observe_defects"]:
             m = cfg["max_defects"]
             low = np.tile(np.array([-MAX_CHARGE, 0.0, 0.0, -1.0], np.float32), (m, 1))
             high = np.tile(np.array([MAX_CHARGE, 1.0, 1.0, 1.0], np.float32), (m, 1))
             obs["defects"] = spaces.Box(low, high, (m, 4), np.float32)
             obs["defect_mask"] = spaces.Box(0.0, 1.0, (m,), np.float32)
-        obs.update(self._task_spaces(cfg))
-        self.dict_observation_space = spaces.Dict(obs)
-        self._obs = {k: np.zeros(s.shape, np.float32) for k, s in obs.items()}
-        if cfg["flat"]:
-            self.observation_space = spaces.flatten_space(self.dict_observation_space)
-        else:
-            self.observation_space = self.dict_observation_space
+        obs.update(cls.task_spaces(cfg))
+        return spaces.Dict(obs)
+
+    @classmethod
+    def action_shape_of(cls, cfg, scene) -> tuple:
+        if cfg["action_mode"] == "cells":
+            return (scene.n_cells,)
+        return tuple(cfg["regions"])
+
+    # ================================================================== public face
+    @property
+    def name(self) -> str:
+        """The registered id this env was made with (the class default otherwise)."""
+        return self.spec.id if self.spec is not None else self.env_name
+
+    @property
+    def sim(self):
+        """The ``Simulation`` of the current episode (None before the first reset)."""
+        return self.engine.sims[0]
+
+    @property
+    def scene(self):
+        """The scene of the current episode's tissue (the make-time scene before a reset)."""
+        sim = self.engine.sims[0]
+        return self.engine.scene if sim is None else sim.scene
+
+    @property
+    def zeta_map(self) -> ZetaMap:
+        """The map between actions and zeta (``zeta_range``)."""
+        return self.engine.zmap
 
     @property
     def flat_layout(self) -> dict:
         """Where each Dict entry sits in the flat observation: ``{key: (slice, shape)}``."""
         return flat_layout(self.dict_observation_space)
 
-    # ================================================================== actions
-    def zeta_for_action(self, action) -> np.ndarray:
-        """The zeta values an action (same shape as the action space) stands for (float64)."""
-        return self.zeta_map.zeta(action)
+    @property
+    def failure(self) -> dict | None:
+        """The failure record of the current episode (None if it did not fail)."""
+        return self.engine.failures[0]
 
-    def action_for_zeta(self, zeta) -> np.ndarray:
-        """The action (float32) that applies ``zeta`` (a number or an array of the action shape)."""
-        z = np.broadcast_to(np.asarray(zeta, np.float64), self._action_shape)
-        return self.zeta_map.action(z).astype(np.float32)
+    @property
+    def bank(self):
+        """The bank of start states (``bank.StartBank``; None with ``start="lattice"``)."""
+        return self.engine.bank
 
-    def _check_action(self, action) -> np.ndarray:
-        if isinstance(action, (list, tuple)):
-            action = np.asarray(action, np.float64)
-        if not isinstance(action, np.ndarray):
-            if np.isscalar(action) and self._action_shape == (1,):
-                action = np.asarray([action], np.float64)
-            else:
-                raise ValueError(f"{self.name}: action must be an array of shape "
-                                 f"{self._action_shape}, got {type(action).__name__}")
-        if not np.issubdtype(action.dtype, np.floating):
-            raise ValueError(f"{self.name}: action must hold floats (float32 or float64) "
-                             f"in [-1, 1], got dtype {action.dtype}")
-        if action.shape != self._action_shape:
-            hint = ("one value per region, rows = y, columns = x" if
-                    self.config["action_mode"] == "regions" else "one value per cell")
-            raise ValueError(f"{self.name}: action must have shape {self._action_shape} "
-                             f"({hint}), got {action.shape}")
-        if not np.all(np.isfinite(action)):
-            raise ValueError(f"{self.name}: action contains NaN or inf: {action!r}")
-        return action
+    @property
+    def region_of_cell(self) -> np.ndarray:
+        """The region (row-major index) whose action each cell takes at the next step."""
+        return self.engine.scratch.region_of_cell[0].copy()
 
-    def _cell_zeta(self, action) -> np.ndarray:
-        """Per-cell zeta of a checked action (values outside [-1, 1] are clipped)."""
-        z = self.zeta_for_action(action)
-        if self.config["action_mode"] == "cells":
-            return z
-        # with region_update="step", _measure re-binned the cells at the current state
-        return z.reshape(-1)[self._region_of_cell]
+    def region_orders(self) -> dict:
+        """Per region of the action grid (cells by their centre now), from the last measurement:
+        ``pair`` = <n_c . n_c'> over the adjacent pairs with a cell in the region (0 if none),
+        ``direction`` = <cos 2(psi_c - phi)> over its cells (0 if none or no direction),
+        ``charge_away`` = sum |q| of the exact charges of its vertices (by position) farther
+        than ``success_radius`` from the target (DefectPlacement; 0 otherwise)."""
+        acc = self.engine.scratch.region_acc[0]
+        pair = np.where(acc[:, M.R_PAIR_COUNT] > 0,
+                        acc[:, M.R_PAIR_SUM] / np.maximum(acc[:, M.R_PAIR_COUNT], 1), 0.0)
+        direction = np.where(acc[:, M.R_DIRECTION_COUNT] > 0, acc[:, M.R_DIRECTION_SUM]
+                             / np.maximum(acc[:, M.R_DIRECTION_COUNT], 1), 0.0)
+        return {"pair": pair, "direction": direction,
+                "charge_away": acc[:, M.R_CHARGE_AWAY].copy()}
 
-    def _bin_cells(self, shape, centre=None) -> np.ndarray:
-        """Flat bin index (row = y, column = x) of every cell's wrapped centre on a grid."""
-        ny, nx = shape
-        box = self.sim.tissue.box
-        c = self.sim.geometry().centre if centre is None else centre
-        fx = np.mod(c[:, 0], box[0]) * (nx / box[0])
-        fy = np.mod(c[:, 1], box[1]) * (ny / box[1])
-        ix = np.minimum(fx.astype(np.int64), nx - 1)
-        iy = np.minimum(fy.astype(np.int64), ny - 1)
-        return iy * nx + ix
+    @property
+    def last_defects(self):
+        """The defects of the last measurement (the finder's table), or None if not found."""
+        return self.engine.defect_table(0)
+
+    @property
+    def episode_parameters(self) -> dict:
+        """The task's draws of the current episode (``phi`` of NematicDirected; ``target`` and
+        ``target_fraction`` of DefectPlacement)."""
+        p = self.engine.params[0]
+        return {} if p is None else dict(p)
+
+    @property
+    def horizon(self):
+        """The registered ``max_episode_steps`` of this env's id (None if unregistered)."""
+        return None if self.spec is None else self.spec.max_episode_steps
+
+    def observation_buffer(self) -> np.ndarray:
+        """The flat float32 buffer the last observation was written into (do not modify)."""
+        return self.engine.obs[0]
 
     # ================================================================== episode
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        cfg = merge_config(self._make_config, options, self._rules, "reset options")
-        self._check_config(cfg)
-        for key in SPACE_KEYS:
-            if cfg[key] != self._make_config[key]:
-                raise ConfigError(f"reset options: {key!r} defines the spaces and cannot change "
-                                  f"at reset ({self._make_config[key]!r} -> {cfg[key]!r}); make a "
-                                  f"new env with gymnasium.make(..., {key}=...)")
-        self._check_task_spaces(cfg)
-        scene = build_scene(cfg)
-        if cfg["action_mode"] == "cells" and scene.n_cells != self._scene.n_cells:
-            raise ConfigError(f"reset options: nx, ny set the size of the per-cell action "
-                              f"({self._scene.n_cells} cells) and cannot change at reset in "
-                              "action_mode='cells'")
-        if not cfg["fixed_tissue"]:
-            scene = scene.replace(seed=int(self.np_random.integers(0, 2**31 - 1)))
-        self.config = cfg
-        self._scene = scene
-        self._task_reset(cfg)
-        self._n_interval = whole_steps("control_interval", cfg["control_interval"], scene.dt, 1)
-        self.sim = Simulation(scene)
-        if cfg["warmup"] > 0:
-            try:
-                self.sim.run(cfg["warmup"])
-            except NumericalInstabilityError as exc:
-                raise NumericalInstabilityError(
-                    f"during the warm-up of reset(): {exc}", time=exc.time, step=exc.step,
-                    reason=exc.reason, cells=exc.cells, junctions=exc.junctions) from exc
-        if cfg["action_mode"] == "regions":
-            self._region_of_cell = self._bin_cells(cfg["regions"])
-        self._episode += 1
-        self._step_count = 0
-        self._failure = None
-        self._advanced = None
-        self._t1_start = len(self.sim.t1_events)
-        self._t1_last = self._t1_start
-        self._last_defects = None
-        m = self._measure()
-        self._prev = m
-        info = self._info(m, terms={})
+        episode = self._episode_options(options)
+        start = episode.pop("start_index", self.config["start_index"])
+        self.engine.reset_replica(0, self.np_random, start, episode)
         if self.render_mode == "human":
             self.render()
-        return self._observation(), info
+        return self._observation(), self._info()
 
-    def step(self, action):
-        if self.sim is None:
-            raise RuntimeError(f"{self.name}: call reset() before step()")
-        if self._failure is not None:
-            raise RuntimeError(f"{self.name}: the episode ended with a numerical failure; "
-                               "call reset()")
-        action = self._check_action(action)
-        zeta = self._cell_zeta(action)
-        self.sim.set_zeta(zeta)
-        failure = self._simulate()
-        self._step_count += 1
-        m = self._measure()
-        if failure is None:
-            terms = self._reward_terms(m, self._prev, zeta)
-        else:
-            terms = {"failure": -float(self.config["failure_penalty"])}
-            reason = failure.reason or "numerical instability"
-            self._failure = {"reason": reason, "message": str(failure),
-                             "time": failure.time, "integrator_step": failure.step,
-                             "env_step": self._step_count, "episode": self._episode,
-                             "cells": list(failure.cells), "junctions": list(failure.junctions),
-                             "action": np.asarray(action, np.float64).tolist()}
-        reward = float(sum(terms.values()))
-        self._prev = m
-        info = self._info(m, terms)
-        terminated = failure is not None
-        truncated = (not terminated) and self._step_count >= self.config["episode_steps"]
-        if failure is not None:
-            info["failure"] = self._failure["reason"]
-            info["failure_message"] = str(failure)
-            if self.config["failure_dir"] is not None:
-                name = (f"{self.name.split('/')[-1]}-seed{self._scene.seed}-"
-                        f"ep{self._episode}-step{self._step_count}.npz")
-                info["failure_checkpoint"] = str(self.save_failure(
-                    Path(self.config["failure_dir"]) / name))
-        if self.render_mode == "human":
-            self.render()
-        return self._observation(), reward, terminated, truncated, info
-
-    def _simulate(self):
-        """One control interval of the tissue; returns the failure, or None. When a vector env
-        has already advanced this tissue in a batch (``vector.BatchedVectorEnv``), its outcome
-        waits in ``_advanced`` and is taken instead."""
-        if self._advanced is not None:
-            outcome, self._advanced = self._advanced, None
-            return outcome[0]
-        try:
-            self.sim.step(self._n_interval)
-        except NumericalInstabilityError as exc:
-            return exc
-        return None
-
-    # ================================================================== measuring
-    @property
-    def needs_defects(self) -> bool:
-        """Whether the defect finder runs at each step (the observation or the reward needs it)."""
-        return bool(self.config["observe_defects"]) or self._task_needs_defects()
-
-    def _measure(self) -> dict:
-        """Everything the observation, reward and info need, from the current state."""
-        sim = self.sim
-        geom = sim.geometry()
-        box = sim.tissue.box
-        gy, gx = self.config["grid"]
-        n_bins = gy * gx
-        idx = self._bin_cells((gy, gx), geom.centre)
-        if self.config["action_mode"] == "regions" and self.config["region_update"] == "step":
-            self._region_of_cell = self._bin_cells(self.config["regions"], geom.centre)
-        count = np.bincount(idx, minlength=n_bins).astype(np.float64)
-        denom = np.maximum(count, 1.0)
-        d = geom.director
-        o = self._obs
-        o["nematic"][0] = (np.bincount(idx, d[:, 0], n_bins) / denom).reshape(gy, gx)
-        o["nematic"][1] = (np.bincount(idx, d[:, 1], n_bins) / denom).reshape(gy, gx)
-        o["elongation"][:] = (np.bincount(idx, geom.elongation, n_bins) / denom).reshape(gy, gx)
-        zn = self.zeta_map.normalised(sim.tissue.zeta)
-        o["zeta"][:] = (np.bincount(idx, zn, n_bins) / denom).reshape(gy, gx)
-        o["time"][0] = min(1.0, self._step_count / self.config["episode_steps"])
-        S = nematic_order(sim)
-        m = {"S": 0.0 if not math.isfinite(S) else float(S),
-             "director": d.copy(), "box": np.array(box)}
-        if self.needs_defects:
-            found = find_defects(sim)
-            self._last_defects = found
-            m["defects"] = found
-        else:
-            self._last_defects = None
-            m["defects"] = None
-        self._task_measure(m)
-        if self.config["observe_defects"]:
-            self._fill_defect_table(self._order_defects(m["defects"], m), box)
-        self._task_observe(m)
-        return m
-
-    def _fill_defect_table(self, found, box):
-        table = self._obs["defects"]
-        mask = self._obs["defect_mask"]
-        table[:] = 0.0
-        mask[:] = 0.0
-        n = min(len(found), len(mask))
-        rows = found[:n]
-        table[:n, 0] = np.clip(rows["charge"], -MAX_CHARGE, MAX_CHARGE)
-        table[:n, 1] = np.mod(rows["x"], box[0]) / box[0]
-        table[:n, 2] = np.mod(rows["y"], box[1]) / box[1]
-        table[:n, 3] = np.clip(rows["alignment"], -1.0, 1.0)
-        mask[:n] = 1.0
-
-    def _order_defects(self, found, m):
-        """Rows of the defect table: highest charge first, then by y, then x."""
-        return found[np.lexsort((found["x"], found["y"], -found["charge"]))]
-
-    def _observation(self):
+    def _episode_options(self, options) -> dict:
+        if not options:
+            return {}
+        if not isinstance(options, dict):
+            raise ConfigError(f"reset options must be a dict, got {type(options).__name__}")
+        allowed = set(RESET_KEYS) | set(self.task_reset_keys)
         out = {}
-        for key, sp in self.dict_observation_space.spaces.items():
-            a = np.nan_to_num(self._obs[key], nan=0.0, posinf=0.0, neginf=0.0)
-            out[key] = np.clip(a, sp.low, sp.high).astype(np.float32)
-        if self.config["flat"]:
-            return spaces.flatten(self.dict_observation_space, out)
+        for key, value in options.items():
+            if key not in allowed:
+                raise ConfigError(f"reset options: {key!r} cannot change at reset in the envs "
+                                  f"(options are fixed at make time, so vectorised copies stay "
+                                  f"alike); per episode: {sorted(allowed)}")
+            out[key] = self.option_rules()[key](key, value)
         return out
 
-    def _info(self, m, terms) -> dict:
-        found = m["defects"]
-        t1_total = len(self.sim.t1_events)
-        t1_step, self._t1_last = t1_total - self._t1_last, t1_total
-        info = {
-            "S": m["S"],
-            "reward_terms": dict(terms),
-            "defect_count": -1 if found is None else len(found),
-            "plus_one_count": -1 if found is None else int(np.sum(found["charge"] == 1.0)),
-            "t1_count": t1_total - self._t1_start,
-            "t1_step": int(t1_step),
-            "t": self.sim.t,
-            "step": self._step_count,
-            "scene_seed": self._scene.seed,
-            "failure": None,
-        }
-        info.update(self._task_info(m))
-        return info
+    def step(self, action):
+        eng = self.engine
+        if eng.sims[0] is None:
+            raise RuntimeError(f"{self.name}: call reset() before step()")
+        if eng.failed[0]:
+            raise RuntimeError(f"{self.name}: the episode ended with a numerical failure; "
+                               "call reset()")
+        actions = eng.check_actions(action, self.name)
+        eng.apply_actions(actions)
+        failures = eng.advance()
+        eng.measure()
+        rewards, terminated = eng.conclude(slice(None), failures)
+        if failures:
+            rewards, terminated = rewards[0], terminated[0]
+        info = self._info()
+        if failures:
+            exc = failures[0]
+            info["failure_message"] = str(exc)
+            if self.config["failure_dir"] is not None:
+                info["failure_checkpoint"] = str(self.save_failure(
+                    Path(self.config["failure_dir"]) / self._failure_name()))
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), float(rewards), bool(terminated), False, info
 
-    # ================================================================== failures
-    @property
-    def failure(self) -> dict | None:
-        """The failure record of the current episode (None if it did not fail)."""
-        return self._failure
+    def _failure_name(self):
+        eng = self.engine
+        return (f"{self.name.split('/')[-1]}-start{int(eng.start_index[0])}-"
+                f"ep{int(eng.episode[0])}-step{int(eng.step_count[0])}.npz")
+
+    def _observation(self):
+        row = self.engine.obs[0].copy()
+        if self.config["flat"]:
+            return row
+        return {key: row[where].reshape(shape) for key, (where, shape) in
+                self.engine.layout.items()}
+
+    def _info(self) -> dict:
+        return self.engine.info_dict(0)
 
     def save_failure(self, path) -> Path:
-        """Save the last good state of a failed episode for inspection; returns the checkpoint.
-
-        Writes ``path`` (a ``Simulation`` checkpoint, ``.npz``; the per-cell zeta that was being
-        applied is part of it) and ``path`` with suffix ``.json`` (the failure record and the
-        env config). ``Simulation.load(path).step(1)`` raises the same
-        ``NumericalInstabilityError`` again.
-        """
-        if self._failure is None:
-            raise RuntimeError(f"{self.name}: no numerical failure in this episode to save")
-        path = Path(path)
-        saved = self.sim.save(path)
-        record = {"env": self.name, "failure": self._failure,
-                  "scene": self._scene.to_dict(), "config": _jsonable(self.config)}
-        saved.with_suffix(".json").write_text(json.dumps(record, indent=2))
-        return saved
+        """Save the last good state of a failed episode (``path``, a ``Simulation`` checkpoint,
+        and ``path.json``: the failure record and the config); ``Simulation.load(path).step(1)``
+        raises the same ``NumericalInstabilityError`` again."""
+        return self.engine.save_failure(0, path, self.name)
 
     # ================================================================== rendering
     def render(self):
@@ -479,77 +351,108 @@ class VertexEnv(gym.Env):
             gym.logger.warn("render() called without a render_mode; pass render_mode="
                             "'rgb_array' or 'human' to gymnasium.make")
             return None
-        if self.sim is None:
+        sim = self.sim
+        if sim is None:
             raise RuntimeError(f"{self.name}: call reset() before render()")
-        if self._renderer is None or not np.allclose(self._renderer.box, self.sim.tissue.box):
+        if self._renderer is None:
             from .render import TissueRenderer
 
             width = self.config["render_width"]
-            if width is None:  # 30 px per cell column, within [240, 1440]
-                width = int(np.clip(30 * self._scene.nx, 240, 1440))
-            self._renderer = TissueRenderer(self.sim.tissue.box, self.config["zeta_range"], width)
-        frame = self._renderer.frame(self.sim, self._last_defects, self._render_target())
+            if width is None:
+                width = int(np.clip(30 * self.engine.scene.nx, 240, 1440))
+            self._renderer = TissueRenderer(sim.tissue.box, self.config["zeta_range"], width)
+        frame = self._renderer.frame(sim, self.last_defects, self.render_target())
         if self.render_mode == "human":
-            self._renderer.show(frame, self.metadata["render_fps"], self._render_text())
+            out = self.engine.scratch.out[0]
+            text = (f"t={sim.t:7.2f} step {int(self.engine.step_count[0]):4d}  "
+                    f"S={out[M.OUT_S]:+.3f}{'  FAILED' if self.engine.failed[0] else ''}")
+            self._renderer.show(frame, self.metadata["render_fps"], text)
             return None
         return frame
 
-    def _render_text(self):
-        S = self._prev["S"] if getattr(self, "_prev", None) else float("nan")
-        fail = "  FAILED" if self._failure else ""
-        return f"t={self.sim.t:7.2f} step {self._step_count:4d}  S={S:+.3f}{fail}"
+    def render_target(self):
+        """The point the render marks (the target of DefectPlacement), or None."""
+        return None
 
     def close(self):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
 
-    # ================================================================== pickling
     def __getstate__(self):
         state = self.__dict__.copy()
-        state["_renderer"] = None  # a matplotlib figure: rebuilt on the next render()
+        state["_renderer"] = None
         return state
 
     # ================================================================== task hooks
-    def _check_task_config(self, cfg, scene):
+    # Class methods, so a vector env calls them once for all its replicas (engine.num of them).
+    @classmethod
+    def task_check_config(cls, cfg, scene):
         pass
 
-    def _check_task_spaces(self, cfg):
-        pass
-
-    def _task_spaces(self, cfg) -> dict:
+    @classmethod
+    def task_spaces(cls, cfg) -> dict:
         return {}
 
-    def _task_reset(self, cfg):
-        pass
+    @classmethod
+    def task_terms(cls) -> tuple:
+        """The names of the three reward terms (``info["reward_terms"]``, with ``failure``);
+        ``measure.reward_terms`` computes them (``task_code``)."""
+        return ()
 
-    def _task_needs_defects(self) -> bool:
-        return False
+    task_code = M.TASK_ORDER
 
-    def _task_measure(self, m):
-        pass
-
-    def _task_observe(self, m):
-        pass
-
-    def _task_info(self, m) -> dict:
+    @classmethod
+    def task_draw(cls, rng, cfg, scene, options) -> dict:
+        """The task's parameters of one episode (drawn from the env's RNG at reset)."""
         return {}
 
-    def _render_target(self):
-        return None
+    @classmethod
+    def task_configure(cls, params, cfg, scene, cfg_f):
+        """Write an episode's parameters into the measurement config row ``cfg_f``."""
 
-    def _reward_terms(self, m, prev, zeta) -> dict:
-        raise NotImplementedError
+    @classmethod
+    def task_observe(cls, params, cfg, scene, obs_row, layout):
+        """Write the entries of the observation that stay fixed during an episode."""
 
-    def _activity_cost(self, zeta) -> float:
-        return self.zeta_map.cost(zeta)
+    @classmethod
+    def task_measure(cls, engine, replicas, stepped):
+        """What the measurement kernel leaves to the task, for ``replicas`` (a slice or an
+        index array), after their step (``stepped``) or at their reset."""
 
 
-def _jsonable(value):
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, (np.floating, np.integer)):
-        return value.item()
-    return value
+    @classmethod
+    def task_before_advance(cls, engine):
+        """Called just before every replica's control interval (after the actions' zeta is
+        written): a task may change the tissues here (a hidden disturbance)."""
+
+    @classmethod
+    def task_after_advance(cls, engine):
+        """Called just after the control interval, before the measurement (undo what
+        ``task_before_advance`` changed that the observation must not see)."""
+
+    @classmethod
+    def task_info_columns(cls, engine) -> dict:
+        """The task's info keys as columns over every replica."""
+        return {}
+
+    @classmethod
+    def task_info(cls, engine, i, out) -> dict:
+        """Row ``i`` of ``task_info_columns`` as Python values (``out``: that replica's
+        measurement as a list)."""
+        return {}
+
+
+def info_row(cols: dict, i: int) -> dict:
+    """Row ``i`` of info columns as Python values (the single env's info)."""
+    out = {}
+    for key, col in cols.items():
+        if isinstance(col, dict):
+            out[key] = info_row(col, i)
+        elif col.dtype == object:
+            out[key] = col[i]
+        elif col.ndim > 1:
+            out[key] = col[i].copy()
+        else:
+            out[key] = col[i].item()
+    return out

@@ -24,13 +24,8 @@ import numpy as np
 
 SINGLE_CASES = (
     # label, id, size, options
-    ("Nematic-v0", "vertex_env/Nematic-v0", 16, {}),
-    ("Nematic-v0, finder off", "vertex_env/Nematic-v0", 16, {"observe_defects": False}),
     ("Nematic-v1", "vertex_env/Nematic-v1", 16, {}),
-    ("Nematic-v0", "vertex_env/Nematic-v0", 32, {}),
-    ("Nematic-v0, finder off", "vertex_env/Nematic-v0", 32, {"observe_defects": False}),
     ("Nematic-v1", "vertex_env/Nematic-v1", 32, {}),
-    ("DefectPlacement-v0", "vertex_env/DefectPlacement-v0", 24, {}),
     ("DefectPlacement-v1", "vertex_env/DefectPlacement-v1", 24, {}),
 )
 
@@ -93,7 +88,7 @@ def bench_single(cases=SINGLE_CASES, steps=60, repeats=5, progress=None):
     import gymnasium as gym
     import numba
 
-    import vertex_env  # noqa: F401
+    import vertex_env.envs  # noqa: F401  (registers the ids)
 
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
@@ -165,7 +160,7 @@ def bench_vector(env_id="vertex_env/Nematic-v1", nx=16, envs=(1, 8, 64), threads
     import gymnasium as gym
     import numba
 
-    import vertex_env  # noqa: F401
+    import vertex_env.envs  # noqa: F401  (registers the ids)
 
     label = label or env_id.split("/")[-1]
     old = numba.get_num_threads()

@@ -23,13 +23,10 @@ from numbers import Integral, Real
 
 import numpy as np
 
+from ..registry import ConfigError  # defined there, below the envs and the marl layer
 from ..scene import Scene
 
 SCENE_FIELDS = tuple(f.name for f in dataclasses.fields(Scene))
-
-
-class ConfigError(ValueError):
-    """An env option is unknown, out of range, or cannot change at ``reset``."""
 
 
 # ---------------------------------------------------------------------------- small validators

@@ -1,13 +1,11 @@
-"""``DefectPlacementEnv`` (``vertex_env/DefectPlacement-v0``): make a +1 defect of the director
-field sit at a target position, with as few other defects as possible."""
+"""``DefectPlacementEnv``: ``vertex_env/DefectPlacement-v1``."""
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from gymnasium import spaces
 
-from .base import KIND_CODES, VertexEnv, common_defaults
+from . import measure as M
+from .base import VertexEnv, base_defaults
 from .config import ConfigError, check_choice, check_float, check_pair
 
 
@@ -18,169 +16,152 @@ def _target(name, v):
 
 
 class DefectPlacementEnv(VertexEnv):
-    """Place a +1 topological defect of the cell-director field at a target position.
+    """Place a +1 defect of the cell-director field at a target (``vertex_env/DefectPlacement-v1``).
 
-    Same tissue, actions, observation grids, episode mechanics, failure handling, rendering and
-    arguments as ``NematicEnv`` (see its docstring); what differs is listed here.
+    As ``NematicEnv`` (tissue, actions, grids, start states, episode end, arguments), with:
 
     ## Task
 
-    A target point is drawn uniformly in the periodic box at each reset (``target="random"``,
-    from the env's RNG) or fixed by ``target=(fx, fy)``, fractions of the box in [0, 1]. The
-    agent must make a +1 defect (the paper's finder, ``vertex_env.observables.defects``; vortex
-    or aster, or only one kind with ``target_kind``) sit at the target and keep the rest of the
-    tissue free of defects. On a torus the total charge is zero, so some compensating negative
-    charge always remains somewhere: the stray term cannot reach 0 when a +1 exists.
+    A target drawn uniformly in the box at each reset (``target="random"``, from the env's RNG)
+    or ``target=(fx, fy)`` (box fractions; also a reset option); a +1 defect of the paper's
+    finder (vortex or aster, or ``target_kind``) should sit there. 24 x 24 cells by default.
 
     ## Observation space
 
-    The ``NematicEnv`` Dict (``nematic``, ``elongation``, ``zeta``, ``time``, ``defects``,
-    ``defect_mask``; ``observe_defects`` is always True here) plus
-
-    | key      | shape | range  | meaning                                   |
-    |----------|-------|--------|-------------------------------------------|
-    | `target` | (2,)  | [0, 1] | target position (x / Lx, y / Ly)          |
-
-    The rows of ``defects`` are sorted by distance to the target (nearest first), so with
-    ``max_defects`` rows the defects nearest the target are always listed.
+    The ``NematicEnv`` grids (with ``charge``) plus ``target`` (2,) in [0, 1] (x / Lx, y / Ly)
+    and the finder's table (``defects`` (max_defects, 4): charge, x / Lx, y / Ly, alignment;
+    ``defect_mask``) of the defects within ``finder_radius`` of the target, nearest first
+    (``observe_defects`` is True here).
 
     ## Rewards
 
-    ``reward = sum(info["reward_terms"].values())`` (weights from ``reward_weights``):
-
-    * ``placement`` (weight 1): ``exp(-d^2 / (2 target_sigma^2))``, ``d`` the minimum-image
-      distance from the target to the nearest +1 defect (of ``target_kind``); 0 if there is none.
-      ``target_sigma`` = 2.0 (about two cell diameters).
-    * ``stray`` (weight 0.02): ``-sum |charge|`` over every other defect.
-    * ``activity`` (weight 0): ``-<|zeta_c|> / max(|lo|, |hi|)``.
-    * ``failure``: ``-failure_penalty`` on a failed step (replaces the other terms).
-
-    ## Tissue
-
-    24 x 24 cells by default (p0 = 3.2, zeta = -0.18): on a 16 x 16 box a few +1 defects are
-    almost always within reach of any point, so uniform zeta alone "succeeds" 44% of the time;
-    at 24 x 24 a chance hit is rarer and control shows.
-
-    ## Uncontrolled baselines (24 x 24, 100 steps, random targets, mean of 8 seeds)
-
-    | constant action (zeta)  | return        | fraction of steps with is_success |
-    |-------------------------|---------------|-----------------------------------|
-    | 0 (-0.18)               | -13.1 +- 10.5 | 0.24                              |
-    | -1 (-0.36)              | -21.2 +- 7.6  | 0.08                              |
-    | +1 (0, passive)         | -20.3 +- 9.5  | 0.17                              |
-
-    The stray term dominates these returns (about 20-30 units of stray charge at 24 x 24). The
-    hand-written disk pattern of ``examples/scripted_defect.py`` (target at the centre, seed 1)
-    returns +25 with a +1 defect within 2 of the target in 55% of its steps.
-
-    ## Episode end
-
-    Truncation after ``episode_steps`` = 100 control steps (100 time units: a +1 defect needs
-    tens of time units to form); termination only on a numerical failure. No early success
-    termination; ``info["is_success"]`` is True while ``d <= success_radius`` (2.0).
+    * ``placement`` (1): ``exp(-d^2 / (2 target_sigma^2))``, ``d`` the minimum-image distance
+      from the target to the nearest +1 defect (of ``target_kind``) that the paper's finder
+      finds among the vertices within ``finder_radius`` = 4 of the target (``envs.finder``: the
+      same algorithm on that window, in one compiled pass); 0 if none (beyond 4 the term is
+      below exp(-2) = 0.14 anyway); ``target_sigma`` = 2. The window keeps the finder at about a
+      sixth of the simulation step at 24 x 24 (the whole-tissue finder costs about twice the
+      step). Against the whole-tissue finder on warmed-up 24 x 24 tissues (155 targets, half of
+      them next to a +1 defect): ``is_success`` agrees on every one, the placement term differs
+      by 0.034 on average (0.016 with ``finder_radius=5``, 0.005 with 6, 0.0003 with 8, at
+      about 1.6, 2.2 and 3.5 times the cost);
+    * ``stray`` (0.02): ``-sum |q|`` of the exact three-cell-loop charges of the vertices
+      farther than ``success_radius`` from the target (the v0 term counted the finder's other
+      defects; the exact charges cost nothing more and sum to zero over the box, so a +1 at
+      the target leaves at least its compensating charge outside);
+    * ``activity`` (0), ``failure`` as in ``NematicEnv``.
 
     ## Info
 
-    The ``NematicEnv`` keys plus ``target`` (x, y in box units), ``target_distance``
-    (``d``, inf if no +1 defect), ``is_success``.
-
-    ## Arguments
-
-    The ``NematicEnv`` options (without ``direction``; defaults here: 24 x 24 cells,
-    ``episode_steps`` = 100) and
-    ``target`` ("random" | (fx, fy)), ``target_kind`` ("any" | "vortex" | "aster"),
-    ``target_sigma`` (2.0), ``success_radius`` (2.0); ``reward_weights`` over ``placement``,
-    ``stray``, ``activity``.
+    The ``NematicEnv`` keys plus ``target`` (x, y), ``target_distance`` (inf if there is no
+    +1 defect), ``is_success`` (``d <= success_radius`` = 2), ``defect_count`` (defects found),
+    ``charge_at_target`` (net exact charge within ``success_radius`` of the target).
 
     ## Version history
 
-    * v0: initial version.
+    * v1: as ``NematicEnv`` v1; the finder on a window around the target; the stray term
+      from the exact charges.
+    * v0: initial version (removed; in the git history).
     """
 
-    env_name = "vertex_env/DefectPlacement-v0"
+    env_name = "vertex_env/DefectPlacement-v1"
     task_rules = {
         "target": _target,
         "target_kind": lambda n, v: check_choice(n, v, ("any", "vortex", "aster")),
         "target_sigma": lambda n, v: check_float(n, v, 0.0, 1e3, lo_open=True),
         "success_radius": lambda n, v: check_float(n, v, 0.0, 1e3, lo_open=True),
+        "finder_radius": lambda n, v: check_float(n, v, 0.0, 1e3, lo_open=True),
     }
+    task_reset_keys = ("target",)
+    task_code = M.TASK_PLACEMENT
 
     @classmethod
     def default_config(cls) -> dict:
-        cfg = common_defaults()
+        cfg = base_defaults()
         cfg["scene"] = {**cfg["scene"], "nx": 24, "ny": 24}
-        cfg["episode_steps"] = 100
+        cfg["observe_defects"] = True
         cfg["target"] = "random"
         cfg["target_kind"] = "any"
         cfg["target_sigma"] = 2.0
         cfg["success_radius"] = 2.0
+        cfg["finder_radius"] = 4.0
         cfg["reward_weights"] = {"placement": 1.0, "stray": 0.02, "activity": 0.0}
         return cfg
 
-    def _check_task_config(self, cfg, scene):
+    @classmethod
+    def task_check_config(cls, cfg, scene):
         if not cfg["observe_defects"]:
-            raise ConfigError("observe_defects: DefectPlacement-v0 always observes the defects "
-                              "(its reward needs the finder); it cannot be False")
+            raise ConfigError("observe_defects: DefectPlacement-v1 always runs the defect "
+                              "finder (its reward needs it); it cannot be False")
 
-    def _task_spaces(self, cfg) -> dict:
+    @classmethod
+    def task_spaces(cls, cfg) -> dict:
         return {"target": spaces.Box(0.0, 1.0, (2,), np.float32)}
 
-    def _task_reset(self, cfg):
-        if cfg["target"] == "random":
-            self.target_fraction = self.np_random.uniform(0.0, 1.0, 2)
-        else:
-            self.target_fraction = np.array(cfg["target"], float)
-        self.target = self.target_fraction * self._scene.box
+    @classmethod
+    def task_terms(cls) -> tuple:
+        return ("placement", "stray", "activity")
 
-    def _task_needs_defects(self) -> bool:
-        return True
+    @classmethod
+    def task_draw(cls, rng, cfg, scene, options) -> dict:
+        t = options.get("target", cfg["target"])
+        fraction = rng.uniform(0.0, 1.0, 2) if t == "random" else np.array(t, float)
+        return {"target_fraction": fraction, "target": fraction * scene.box}
 
-    def _distances(self, found, box):
-        d = np.stack([found["x"], found["y"]], axis=1) - self.target
-        d -= box * np.round(d / box)
-        return np.hypot(d[:, 0], d[:, 1])
+    @classmethod
+    def task_configure(cls, params, cfg, scene, cfg_f):
+        cfg_f[M.CF_HAS_TARGET] = 1.0
+        cfg_f[M.CF_TX], cfg_f[M.CF_TY] = params["target"]
+        cfg_f[M.CF_RADIUS] = cfg["success_radius"]
 
-    def _task_measure(self, m):
-        found, box = m["defects"], m["box"]
-        dist = self._distances(found, box)
-        ok = found["charge"] == 1.0
-        kind = self.config["target_kind"]
-        if kind != "any":
-            ok &= found["kind"] == KIND_CODES[kind]
-        stray = np.abs(found["charge"])
-        if ok.any():
-            best = int(np.flatnonzero(ok)[np.argmin(dist[ok])])
-            m["target_distance"] = float(dist[best])
-            stray[best] = 0.0
-        else:
-            m["target_distance"] = math.inf
-        m["stray_charge"] = float(stray.sum())
-        m["distance_to_target"] = dist
+    @classmethod
+    def task_observe(cls, params, cfg, scene, obs_row, layout):
+        where, _ = layout["target"]
+        obs_row[where] = params["target_fraction"]
 
-    def _order_defects(self, found, m):
-        return found[np.lexsort((-found["charge"], m["distance_to_target"]))]
+    @classmethod
+    def task_measure(cls, engine, replicas, stepped):
+        from . import finder as F
 
-    def _task_observe(self, m):
-        self._obs["target"][:] = self.target_fraction
+        if getattr(engine, "finder", None) is None:
+            t = engine.sims[0].tissue
+            engine.finder = F.FinderScratch(engine.num, len(t.pos), len(t.cell_he))
+        active = np.zeros(engine.num, np.int64)
+        active[replicas] = M.MEASURE_AFTER_STEP if stepped else M.MEASURE_AT_RESET
+        tissues, geoms = engine.typed_lists()
+        fs = engine.finder
+        targets = np.ascontiguousarray(engine.cfg_f[:, [M.CF_TX, M.CF_TY]])
+        weights = np.ascontiguousarray(engine.cfg_f[:, M.CF_W0])
+        kind = {"any": 0, "vortex": 1, "aster": 2}[engine.cfg["target_kind"]]
+        lay = engine.layout
+        kernel = F.placement_batch if (engine.num > 1 and stepped) else F.placement_list
+        kernel(tissues, geoms, active, targets, float(engine.cfg["finder_radius"]), kind,
+               float(engine.cfg["target_sigma"]), weights, True, True,
+               lay["defects"][0].start, lay["defect_mask"][0].start, engine.obs, engine.terms,
+               fs.found, fs.scratch_i, fs.scratch_f, fs.q2, fs.x, fs.y, fs.align, fs.core)
+        if fs.found[replicas, 2].any():
+            import warnings
 
-    def _reward_terms(self, m, prev, zeta) -> dict:
-        w = self.config["reward_weights"]
-        sigma = self.config["target_sigma"]
-        d = m["target_distance"]
-        placement = 0.0 if not math.isfinite(d) else math.exp(-d * d / (2.0 * sigma * sigma))
-        return {"placement": w["placement"] * placement + 0.0,
-                "stray": -w["stray"] * m["stray_charge"] + 0.0,
-                "activity": w["activity"] * self._activity_cost(zeta) + 0.0}
+            warnings.warn("DefectPlacement-v1: a distance-3 ring had more than "
+                          f"{F.RING_CAPACITY} cells; no defect reported this step", RuntimeWarning)
 
-    def _task_info(self, m) -> dict:
-        return {"target": self.target.copy(), "target_distance": m["target_distance"],
-                "is_success": bool(m["target_distance"] <= self.config["success_radius"])}
+    @classmethod
+    def task_info_columns(cls, engine) -> dict:
+        d = engine.finder.found[:, 0].copy()
+        return {"target": np.array([p["target"] for p in engine.params], float),
+                "target_distance": d,
+                "is_success": d <= engine.cfg["success_radius"],
+                "defect_count": engine.finder.found[:, 1].astype(np.int64),
+                "charge_at_target": engine.scratch.out[:, M.OUT_CHARGE_NEAR_TARGET].copy()}
 
-    def _render_target(self):
-        return self.target
+    @classmethod
+    def task_info(cls, engine, i, out) -> dict:
+        d = float(engine.finder.found[i, 0])
+        return {"target": np.array(engine.params[i]["target"], float), "target_distance": d,
+                "is_success": bool(d <= engine.cfg["success_radius"]),
+                "defect_count": int(engine.finder.found[i, 1]),
+                "charge_at_target": out[M.OUT_CHARGE_NEAR_TARGET]}
 
-    def _render_text(self):
-        text = super()._render_text()
-        if getattr(self, "_prev", None):
-            text += f"  d={self._prev['target_distance']:.2f}"
-        return text
+    def render_target(self):
+        p = self.engine.params[0]
+        return None if p is None else p["target"]

@@ -1,4 +1,4 @@
-"""``DisturbanceEnvV1`` (``vertex_env/Disturbance-v1``): keep an ordered tissue intact when a
+"""``DisturbanceEnv`` (``vertex_env/Disturbance-v1``): keep an ordered tissue intact when a
 hidden patch of its cells turns extensile, at the least activity.
 
 A control task that needs feedback by construction: where and when the patch appears is drawn
@@ -12,7 +12,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .config import ConfigError, check_bool, check_float, check_int, check_pair
-from .v1 import NematicEnvV1
+from .nematic import NematicEnv
 
 
 def _onset(name, v):
@@ -31,10 +31,10 @@ def patch_cells(sim, geom, centre, radius) -> np.ndarray:
     return np.flatnonzero(np.hypot(d[:, 0], d[:, 1]) < radius)
 
 
-class DisturbanceEnvV1(NematicEnvV1):
+class DisturbanceEnv(NematicEnv):
     """Reject a hidden disturbance (``vertex_env/Disturbance-v1``).
 
-    As ``NematicEnvV1`` (16 x 16 warmed-up paper tissue, 4 x 4 regions of zeta in
+    As ``NematicEnv`` (16 x 16 warmed-up paper tissue, 4 x 4 regions of zeta in
     [-0.36, 0], the grids of directors, elongation, commanded zeta and charge), with:
 
     ## Disturbance
@@ -65,17 +65,17 @@ class DisturbanceEnvV1(NematicEnvV1):
     direction drawn at reset, wrapping around the box, and the patch is whichever cells lie
     within ``patch_radius`` of it at each step; with v = 0.5 the task fails the test of a task,
     docs/control.md, so no id is registered for it), ``patches`` (1: how many patches, each with
-    its own onset and centre drawn independently; ``TwoDisturbancesEnvV1``), ``observe_rate`` (True: the
-    observation has ``elongation_rate`` (gy, gx), the change of the ``elongation`` grid over the
-    last control step, 0 at reset: the patch shows as a local rise). The scene uses
-    ``crossings="collapse"`` (every -v1 scene may; without the patch the folds it collapses
+    its own onset and centre drawn independently; ``TwoDisturbancesEnv``), ``observe_rate``
+    (True: the observation has ``elongation_rate`` (gy, gx), the change of the ``elongation``
+    grid over the last control step, 0 at reset: the patch shows as a local rise). The scene uses
+    ``crossings="collapse"`` (every scene may; without the patch the folds it collapses
     are rare). ``info`` (of the first patch to appear): ``disturbance_on``, ``onset_step``,
     ``patch_centre``, ``patch_cells``; ``patches_on`` (how many are on).
     """
 
     env_name = "vertex_env/Disturbance-v1"
     task_rules = {
-        **NematicEnvV1.task_rules,
+        **NematicEnv.task_rules,
         "patch_offset": lambda n, v: check_float(n, v, -2.0, 2.0),
         "patch_radius": lambda n, v: check_float(n, v, 0.0, 1e3, lo_open=True),
         "onset": _onset,
@@ -88,7 +88,7 @@ class DisturbanceEnvV1(NematicEnvV1):
 
     @classmethod
     def default_config(cls) -> dict:
-        cfg = NematicEnvV1.default_config()
+        cfg = NematicEnv.default_config()
         cfg["scene"] = {**cfg["scene"], "crossings": "collapse"}
         cfg["reward_weights"] = {"order": 1.0, "gain": 0.0, "activity": 0.5}
         cfg.update(patch_offset=0.3, patch_radius=3.0, onset=(5, 25), disturbance=True,
@@ -197,10 +197,10 @@ class DisturbanceEnvV1(NematicEnvV1):
         return None if not on else min(on, key=lambda q: q["onset"])["now"]
 
 
-class TwoDisturbancesEnvV1(DisturbanceEnvV1):
+class TwoDisturbancesEnv(DisturbanceEnv):
     """Reject two hidden disturbances (``vertex_env/TwoDisturbances-v1``).
 
-    ``DisturbanceEnvV1`` with ``patches`` = 2: two patches, each appearing at its own step drawn
+    ``DisturbanceEnv`` with ``patches`` = 2: two patches, each appearing at its own step drawn
     uniformly in ``onset`` = [5, 35) and around its own point drawn in the box (they may overlap,
     and then add up). A schedule fixed at reset can bet on neither when nor where; a controller
     that guards where the tissue stretches has to find each patch in turn while the first one is
@@ -211,4 +211,4 @@ class TwoDisturbancesEnvV1(DisturbanceEnvV1):
 
     @classmethod
     def default_config(cls) -> dict:
-        return {**DisturbanceEnvV1.default_config(), "patches": 2, "onset": (5, 35)}
+        return {**DisturbanceEnv.default_config(), "patches": 2, "onset": (5, 35)}

@@ -1,6 +1,6 @@
-"""``StepEngine``: the control step of B tissues of one ``-v1`` task, in a few compiled calls.
+"""``StepEngine``: the control step of B tissues of one task, in a few compiled calls.
 
-The single env (``v1.VertexEnvV1``) is an engine of one replica; the native vector env
+The single env (``base.VertexEnv``) is an engine of one replica; the native vector env
 (``native_vector.VertexVectorEnv``) an engine of B. Both run the same phases with the same
 kernels, so a vector env returns, bit for bit, what its envs return one by one:
 

@@ -1,6 +1,6 @@
 """One compiled measurement pass per control step, shared by observation, reward and info.
 
-After a control interval the environments (``v1``) need, from the same state: the coarse
+After a control interval the environments (``base``) need, from the same state: the coarse
 observation grids, the nematic order S, the order along a direction, the per-region orders of
 the local rewards (multi-agent), the exact fine-grained charges (three-cell loops) and the cell
 -> region map of the next action. ``measure`` computes all of them in one pass over the cells,

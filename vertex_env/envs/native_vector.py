@@ -1,4 +1,4 @@
-"""The native vector env of the ``-v1`` tasks: B tissues stepped in a few compiled calls.
+"""The native vector env of the tasks: B tissues stepped in a few compiled calls.
 
     envs = gymnasium.make_vec("vertex_env/Nematic-v1", num_envs=64,
                               vectorization_mode="vector_entry_point")
@@ -32,22 +32,24 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .base import VertexEnv, info_row
 from .config import ConfigError
-from .disturbance import DisturbanceEnvV1, TwoDisturbancesEnvV1
+from .defect_placement import DefectPlacementEnv
+from .disturbance import DisturbanceEnv, TwoDisturbancesEnv
 from .engine import StepEngine
-from .v1 import DefectPlacementEnvV1, NematicEnvV1, VertexEnvV1, info_row
+from .nematic import NematicEnv
 
 
 class VertexVectorEnv(VectorEnv):
-    """B copies of a ``-v1`` task as one Gymnasium ``VectorEnv`` (see the module docstring).
+    """B copies of a task as one Gymnasium ``VectorEnv`` (see the module docstring).
 
-    ``VertexVectorEnv(num_envs, env_cls=NematicEnvV1, max_episode_steps=None,
+    ``VertexVectorEnv(num_envs, env_cls=NematicEnv, max_episode_steps=None,
     autoreset_mode=AutoresetMode.NEXT_STEP, render_mode=None, config=None, **options)``;
     ``options`` are the task's make-time options, the same for every copy.
     """
 
     metadata = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}
-    env_cls: type = NematicEnvV1
+    env_cls: type = NematicEnv
 
     def __init__(self, num_envs: int = 1, env_cls=None, max_episode_steps=None,
                  autoreset_mode=AutoresetMode.NEXT_STEP, render_mode=None, config=None,
@@ -67,8 +69,8 @@ class VertexVectorEnv(VectorEnv):
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.env_cls = env_cls or type(self).env_cls
-        if not (isinstance(self.env_cls, type) and issubclass(self.env_cls, VertexEnvV1)):
-            raise TypeError(f"env_cls must be a -v1 task class, got {self.env_cls!r}")
+        if not (isinstance(self.env_cls, type) and issubclass(self.env_cls, VertexEnv)):
+            raise TypeError(f"env_cls must be a task class (a VertexEnv), got {self.env_cls!r}")
         self.autoreset_mode = AutoresetMode(autoreset_mode)
         self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
         self.num_envs = int(num_envs)
@@ -158,7 +160,7 @@ class VertexVectorEnv(VectorEnv):
         out = {}
         for key, value in options.items():
             if key not in allowed:
-                raise ConfigError(f"reset options: {key!r} cannot change at reset in the -v1 envs; "
+                raise ConfigError(f"reset options: {key!r} cannot change at reset in the envs; "
                                   f"per episode: {sorted(allowed)}")
             out[key] = self.env_cls.option_rules()[key](key, value)
         return out
@@ -264,22 +266,22 @@ def _columns_as_infos(cols, n) -> dict:
 class NematicVectorEnv(VertexVectorEnv):
     """``vertex_env/Nematic-v1`` and ``NematicDirected-v1`` as a native vector env."""
 
-    env_cls = NematicEnvV1
+    env_cls = NematicEnv
 
 
 class DefectPlacementVectorEnv(VertexVectorEnv):
     """``vertex_env/DefectPlacement-v1`` as a native vector env."""
 
-    env_cls = DefectPlacementEnvV1
+    env_cls = DefectPlacementEnv
 
 
 class DisturbanceVectorEnv(VertexVectorEnv):
     """``vertex_env/Disturbance-v1`` as a native vector env."""
 
-    env_cls = DisturbanceEnvV1
+    env_cls = DisturbanceEnv
 
 
 class TwoDisturbancesVectorEnv(VertexVectorEnv):
     """``vertex_env/TwoDisturbances-v1`` as a native vector env."""
 
-    env_cls = TwoDisturbancesEnvV1
+    env_cls = TwoDisturbancesEnv

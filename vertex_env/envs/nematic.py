@@ -1,5 +1,5 @@
-"""``NematicEnv`` (``vertex_env/Nematic-v0``, ``vertex_env/NematicDirected-v0``): raise the
-nematic order of the tissue quickly, globally or along a requested direction."""
+"""``NematicEnv``: ``vertex_env/Nematic-v1`` and ``vertex_env/NematicDirected-v1`` (its class
+docstring documents every task env)."""
 from __future__ import annotations
 
 import math
@@ -7,7 +7,8 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from .base import VertexEnv, common_defaults
+from . import measure as M
+from .base import MAX_CHARGE, VertexEnv, base_defaults
 from .config import ConfigError, check_float
 
 
@@ -18,206 +19,225 @@ def _direction(name, v):
 
 
 class NematicEnv(VertexEnv):
-    """Drive a vertex-model epithelium to nematic order by modulating the activity zeta locally.
+    """Drive a vertex-model epithelium to nematic order by modulating the activity zeta locally
+    (``vertex_env/Nematic-v1``; ``vertex_env/NematicDirected-v1`` with a direction drawn at
+    each reset).
 
     The tissue is the shape-tension vertex model of Rozman, Sknepnek and Yeomans (PRL 2023): cells
     on a periodic box, each with a director (the long axis of its shape); junction tensions relax
     towards ``-(zeta_c cos 2theta_c + zeta_c' cos 2theta_c')/2``, so a negative activity zeta pulls
     on junctions aligned with the directors. The agent sets zeta region by region (or cell by
-    cell) every control step; the reward is the order of the directors. No knowledge of vertex
+    cell) every control step and is paid the order of the cell directors. No knowledge of vertex
     models is needed: the observation is a coarse-grained nematic field on a grid.
 
     ## Action space
 
-    ``Box(-1, 1, shape, float32)``, mapped linearly to ``zeta_range = (lo, hi)``
-    (default ``(-0.36, 0.0)``): ``zeta = lo + (a + 1) / 2 * (hi - lo)``, so ``a = 0`` is
-    ``zeta = -0.18``, the paper's value and the scene's default; ``-1`` is the most active end.
-    Values outside [-1, 1] are clipped; NaN or inf, a non-float dtype or a wrong shape raise
-    ``ValueError``.
-
-    * ``action_mode="regions"`` (default): shape ``regions = (rows, cols)`` = (4, 4). Row ``i``
-      covers ``y`` in ``[i, i+1) * Ly / rows``, column ``j`` covers ``x`` in
-      ``[j, j+1) * Lx / cols`` (row 0 at the bottom). Each cell takes the value of the region of
-      its wrapped centre. ``region_update="step"`` (default) re-assigns cells to regions at every
-      step, so the pattern is fixed in space and cells carry the zeta of where they are;
-      ``"reset"`` assigns them once at reset, so the pattern moves with the cells.
-    * ``action_mode="cells"``: shape ``(nx * ny,)``, one value per cell index (cell indices are
-      stable: topology changes never renumber cells).
+    ``Box(-1, 1, shape, float32)``: ``zeta = lo + (a + 1) / 2 (hi - lo)`` in ``zeta_range`` =
+    (-0.36, 0) (``envs.zeta.ZetaMap``; ``a = 0`` is the paper's -0.18). Regions (default 4 x 4,
+    row 0 at the bottom; ``region_update="step"`` re-bins the cells by their centre at every
+    step) or one value per cell (``action_mode="cells"``). Values outside [-1, 1] are clipped;
+    NaN, inf, a non-float dtype or a wrong shape raise ``ValueError``.
 
     ## Observation space
 
-    A ``Dict`` (keys in alphabetical order, as ``gymnasium.spaces.Dict`` sorts them) or, with
-    ``flat=True``, its ``gymnasium.spaces.flatten``: one float32 vector whose slices are listed by
-    ``env.unwrapped.flat_layout`` (``{key: (slice, shape)}``). Every entry is float32; grids have shape
-    ``grid = (gy, gx)`` = (8, 8), index ``[row = y bin, column = x bin]``, row 0 at the bottom,
-    bins of the box (cells assigned by their wrapped centre; an empty bin reads 0).
+    A ``Dict`` (or with ``flat=True`` its flattening, slices in ``env.unwrapped.flat_layout``);
+    grids have shape ``grid`` = (gy, gx) = (8, 8), row = y bin (row 0 at the bottom), cells
+    binned by their wrapped centre, vertices by their wrapped position, an empty bin reads 0.
+    Every entry is a view of one float32 array (one copy of the env's buffer per step).
 
-    | key           | shape            | range     | meaning                                              |
-    |---------------|------------------|-----------|------------------------------------------------------|
-    | `nematic`     | (2, gy, gx)      | [-1, 1]   | bin mean of (cos 2psi, sin 2psi) of the cell directors = the Q-tensor components (Qxx, Qxy) normalised so a fully aligned bin has norm 1; director-less cells count 0 |
-    | `elongation`  | (gy, gx)         | [0, 1]    | bin mean of the elongation kappa = (g1 - g2)/(g1 + g2) |
-    | `zeta`        | (gy, gx)         | [-1, 1]   | bin mean of the cells' current zeta, in action units  |
-    | `time`        | (1,)             | [0, 1]    | step / episode_steps                                 |
-    | `defects`     | (max_defects, 4) | see right | one row per defect: charge (clipped to [-2, 2]), x / Lx, y / Ly in [0, 1), alignment in [-1, 1] (-1 vortex-like, +1 aster-like); rows sorted by charge (highest first), then y, then x; padding rows are 0 |
-    | `defect_mask` | (max_defects,)   | {0, 1}    | 1 for rows holding a defect                          |
-    | `direction`   | (2,)             | [-1, 1]   | (cos 2phi, sin 2phi) of the requested direction (only when ``direction`` is not None) |
+    * ``charge`` (gy, gx), in [-2, 2]: sum of the exact charges of the three-cell loops of the
+      vertices in the bin (``observables.fine_charges``: +-1/2 per vertex, +-1 at a four-fold
+      vertex; they sum to 0 over the box); ``observe_charge=False`` drops it;
+    * ``elongation`` (gy, gx), in [0, 1]: bin mean of the elongation
+      kappa = (g1 - g2) / (g1 + g2);
+    * ``nematic`` (2, gy, gx), in [-1, 1]: bin mean of (cos 2psi, sin 2psi) of the cell
+      directors (Qxx, Qxy);
+    * ``zeta`` (gy, gx), in [-1, 1]: bin mean of the cells' zeta, in action units;
+    * ``direction`` (2,), in [-1, 1]: (cos 2phi, sin 2phi) of the requested direction
+      (NematicDirected);
+    * ``defects`` (max_defects, 4), ``defect_mask`` (max_defects,): the paper's finder
+      (``observables.defect_table``; only with ``observe_defects=True``, which runs the finder
+      every step and costs about four control steps of simulation at 16 x 16).
 
-    ``defects`` / ``defect_mask`` are present only with ``observe_defects=True`` (default); with
-    ``False`` the defect finder (the most expensive observable) never runs. Defects are the
-    paper's finder (``vertex_env.observables.defects``); at most ``max_defects`` = 16 are listed.
+    Time is not observed: the horizon is a truncation (see "Episode end").
 
     ## Rewards
 
-    ``reward = sum(info["reward_terms"].values())``; each term is already multiplied by its
-    weight in ``reward_weights``:
+    ``reward = sum(info["reward_terms"].values())``; every term is weighted by
+    ``reward_weights`` and every term is present at every step (0 when not paid):
 
-    * ``order``  (weight 1): the order after the step: ``S`` = <cos 2 beta> over adjacent cell
-      pairs (``vertex_env.observables.nematic_order``), or with a ``direction`` phi,
-      ``S_phi`` = <cos 2 (psi_c - phi)> over the cells with a director. Paid every step, so
-      reaching order sooner earns more.
-    * ``gain``   (weight 0): ``S_t - S_{t-1}`` (sums to ``S_T - S_0`` over an episode).
-    * ``activity`` (weight 0): ``-<|zeta_c|> / max(|lo|, |hi|)``, a cost of activity in [-1, 0].
-    * ``failure``: ``-failure_penalty`` (default 1) on the step where the simulation failed
-      (replaces the other terms).
-
-    A NaN order (no pair of cells with directors) counts as 0. ``S`` measures director angles
-    only, not how elongated the cells are: a passive tissue (zeta = 0) at p0 = 3.2 relaxes towards
-    nearly regular hexagons whose small residual anisotropies align, and reaches S ~ 0.4 within
-    50 time units with kappa ~ 0. The ``elongation`` grid shows the difference.
-
-    ## Uncontrolled baselines (16 x 16, 50 steps, mean of 8 seeds)
-
-    | constant action (zeta)  | return | S at t = 0, 25, 50   |
-    |-------------------------|--------|----------------------|
-    | 0 (-0.18, the paper's)  | 13.0   | -0.14, 0.27, 0.40    |
-    | -1 (-0.36)              | 16.1   | -0.14, 0.35, 0.42    |
-    | +1 (0, passive)         | 7.2    | -0.14, 0.16, 0.39    |
-
-    NematicDirected-v0: returns between -3 and +0.3 (S_phi ~ 0: uniform activity picks no
-    direction). ``examples/constant_zeta_baseline.py`` reproduces these.
-
-    ## Episode end
-
-    * Truncation after ``episode_steps`` = 50 control steps of ``control_interval`` = 1.0 time
-      units each (100 integrator steps of dt = 0.01): 50 time units, about 0.3 s at 16 x 16.
-    * Termination only on a numerical failure (``NumericalInstabilityError`` in the core): the
-      observation is that of the last good state (never NaN), ``info["failure"]`` holds the
-      reason, ``info["failure_message"]`` the full message; ``env.unwrapped.save_failure(path)``
-      writes the state, or set ``failure_dir`` to save it automatically
-      (``info["failure_checkpoint"]``).
-
-    ## Info
-
-    ``S``, ``S_direction`` (with a direction), ``reward_terms``, ``defect_count`` and
-    ``plus_one_count`` (-1 when the finder does not run), ``t1_count`` (T1 transitions since the
-    episode start), ``t1_step`` (during the last step), ``t``, ``step``, ``scene_seed``,
-    ``failure`` (None or a reason).
+    * ``order`` (weight 1): S = <cos 2 beta> over adjacent cell pairs (as
+      ``observables.nematic_order``) after the step, or with a direction phi
+      S_phi = <cos 2(psi_c - phi)> over the cells with a director;
+    * ``gain`` (0): its change over the step; ``activity`` (0): ``-<|zeta_c|> / max(|lo|, |hi|)``;
+    * ``failure``: ``-failure_penalty`` (1) on the step where the simulation failed (the other
+      terms are 0 then).
 
     ## Starting state
 
-    The paper's perturbed hexagonal lattice, seeded from the env's RNG at every reset (so
-    ``reset(seed=s)`` reproduces an episode exactly), or from ``scene.seed`` with
-    ``fixed_tissue=True``; zeta = ``scene.zeta`` everywhere until the first action; optionally
-    ``warmup`` time units run at that zeta before the first observation.
+    A state of the bank of warmed-up tissues (``bank.StartBank``): ``bank_size`` = 64 tissues,
+    each the paper's perturbed lattice (lattice seeds from ``bank_seed`` = 0) run for ``warmup``
+    = 300 time units at the scene's zeta; the bank is made on first use (at 16 x 16 about 12 s
+    of CPU on an idle machine, on both cores) and cached on disk. A reset draws one from the
+    env's RNG (``reset(seed=s)`` reproduces the episode) or takes ``start_index``. Use another
+    ``bank_seed`` for evaluation to start from states never seen in training.
+    ``start="lattice"``: a fresh perturbed lattice at every reset instead (warmed up for
+    ``warmup`` at every reset).
+
+    ## Episode end
+
+    * Truncation after ``max_episode_steps`` control steps (registered: 50 for Nematic, 100
+      for DefectPlacement; ``gymnasium.make(id, max_episode_steps=N)`` changes it, and the
+      native vector env takes the same argument). The env itself never truncates.
+    * Termination only on a numerical failure (``NumericalInstabilityError`` in the core): the
+      observation is that of the last good state, ``info["failure"]`` the reason,
+      ``info["failure_message"]`` the message; ``save_failure(path)`` or ``failure_dir`` keep
+      the state.
+
+    ## Info
+
+    ``S``, ``S_kappa`` (|<kappa e^{2i psi}>| over the cells: the order weighted by elongation),
+    ``reward_terms``, ``t1_count`` (T1s since the episode start), ``t1_step`` (in the last
+    step), ``t``, ``step``, ``start_index`` (the bank state, or the lattice seed),
+    ``fine_charges`` (vertices with a non-zero three-cell-loop charge), ``failure``;
+    NematicDirected: ``S_direction``, ``S_kappa_direction`` (<kappa cos 2(psi - phi)>),
+    ``direction`` (phi).
 
     ## Arguments
 
-    ``gymnasium.make("vertex_env/Nematic-v0", render_mode=None, config=None, **options)``;
-    options (also accepted by ``reset(options=...)`` for one episode, except those marked *):
+    ``gymnasium.make("vertex_env/Nematic-v1", render_mode=None, config=None,
+    max_episode_steps=50, **options)``; options are fixed at make time (so vectorised copies
+    stay alike); ``reset(options=...)`` takes only ``start_index`` and, here, ``direction``.
 
-    * ``scene``: a ``vertex_env.Scene`` or a dict of its fields; any scene field (``nx``, ``ny``,
-      ``p0``, ``zeta``, ``dt``, ``effects``, ...) may also be passed directly. Default: 16 x 16
-      cells, p0 = 3.2, zeta = -0.18, the paper's other values. (* ``nx``/``ny`` in cells mode.)
-    * ``control_interval`` (1.0), ``episode_steps`` (50), ``warmup`` (0.0): times are whole
-      numbers of ``dt``.
-    * ``action_mode``* ("regions" | "cells"), ``regions``* ((4, 4)), ``region_update``
-      ("step" | "reset"), ``zeta_range`` ((-0.36, 0.0), within [-1, 1]).
-    * ``grid``* ((8, 8)), ``max_defects``* (16), ``observe_defects``* (True), ``flat``* (False).
-    * ``direction``: None (global order, default of Nematic-v0), an angle phi in radians
-      (headless, taken mod pi), or "random" (uniform in [0, pi) at each reset; default of
-      NematicDirected-v0). Switching between None and a direction changes the observation and
-      is refused at reset.
-    * ``reward_weights``: dict over ``order``, ``gain``, ``activity``; ``failure_penalty`` (1.0).
-    * ``fixed_tissue`` (False), ``failure_dir`` (None), ``render_width`` (None: 30 px per cell
-      column, 480 px at 16 x 16).
+    * ``scene`` or any scene field (``nx``, ``ny``, ``p0``, ``zeta``, ``dt``, ...): default
+      16 x 16, p0 = 3.2, zeta = -0.18, dt = 0.05 (fixed-step schemes only);
+    * ``control_interval`` (1.0; a whole number of steps), ``start`` ("bank" | "lattice"),
+      ``warmup`` (300.0), ``bank_size`` (64), ``bank_seed`` (0), ``start_index`` (None);
+    * ``action_mode``, ``regions``, ``region_update``, ``zeta_range``, ``grid``,
+      ``observe_charge`` (True), ``observe_defects`` (False), ``max_defects`` (16),
+      ``flat`` (False), ``reward_weights``, ``failure_penalty``, ``failure_dir``,
+      ``render_width``;
+    * ``direction``: None (Nematic-v1), an angle in radians, or "random" (NematicDirected-v1).
 
-    Out-of-range or unknown options raise ``ConfigError`` (a ``ValueError``) naming the option.
-    ``env.unwrapped.default_config()`` returns every option with its default.
-
-    ## Rendering
-
-    ``"rgb_array"``: an (H, W, 3) uint8 frame rasterised with NumPy (a few ms at 16 x 16):
-    cells coloured by activity (pale yellow = passive end of ``zeta_range``, dark red = most
-    active), grey outlines, black directors (longer = more elongated), blue rings for +1 defects
-    (with a dot: vortex), blue squares for other positive charges, green triangles for negative
-    ones, and the target as a magenta cross (DefectPlacement). The defects drawn are those of the
-    last observation (none when the finder does not run). ``"human"``: the same frame in a
-    matplotlib window titled with t, step and S (needs an interactive backend; otherwise a
-    ``RuntimeWarning`` once and nothing shown).
+    The options ``episode_steps`` and ``fixed_tissue`` of the removed -v0 envs raise
+    ``ConfigError`` naming their replacement.
 
     ## Version history
 
-    * v0: initial version.
+    * v1: Euler dt = 0.05, warmed-up start states, registered horizon, no time in the
+      observation, the charge grid, one compiled measurement pass, native vector env.
+    * v0: initial version (removed; in the git history).
     """
 
-    env_name = "vertex_env/Nematic-v0"
+    env_name = "vertex_env/Nematic-v1"
     task_rules = {"direction": _direction}
+    task_reset_keys = ("direction",)
 
     @classmethod
     def default_config(cls) -> dict:
-        cfg = common_defaults()
+        cfg = base_defaults()
         cfg["direction"] = None
         cfg["reward_weights"] = {"order": 1.0, "gain": 0.0, "activity": 0.0}
         return cfg
 
-    def _check_task_spaces(self, cfg):
-        if (cfg["direction"] is None) != (self._make_config["direction"] is None):
-            raise ConfigError("reset options: 'direction' cannot switch between None and a "
-                              "direction at reset (it adds or removes the 'direction' entry of "
-                              "the observation); make a new env with direction=...")
-
-    def _task_spaces(self, cfg) -> dict:
+    @classmethod
+    def task_spaces(cls, cfg) -> dict:
         if cfg["direction"] is None:
             return {}
         return {"direction": spaces.Box(-1.0, 1.0, (2,), np.float32)}
 
-    def _task_reset(self, cfg):
-        d = cfg["direction"]
+    @classmethod
+    def task_terms(cls) -> tuple:
+        return ("order", "gain", "activity")
+
+    @classmethod
+    def task_draw(cls, rng, cfg, scene, options) -> dict:
+        d = options.get("direction", cfg["direction"])
+        if (d is None) != (cfg["direction"] is None):
+            raise ConfigError("reset options: 'direction' cannot switch between None and a "
+                              "direction (it adds or removes an observation entry)")
         if d is None:
-            self.phi = None
-        elif d == "random":
-            self.phi = float(self.np_random.uniform(0.0, math.pi))
-        else:
-            self.phi = float(np.mod(d, math.pi))
+            return {"phi": None}
+        if d == "random":
+            return {"phi": float(rng.uniform(0.0, math.pi))}
+        return {"phi": float(np.mod(d, math.pi))}
 
-    def _task_measure(self, m):
-        if self.phi is None:
-            return
-        d = m["director"]
-        has = (d[:, 0] != 0.0) | (d[:, 1] != 0.0)
-        u = np.array([math.cos(2.0 * self.phi), math.sin(2.0 * self.phi)])
-        m["S_direction"] = float(np.mean(d[has] @ u)) if has.any() else 0.0
+    @classmethod
+    def task_configure(cls, params, cfg, scene, cfg_f):
+        phi = params["phi"]
+        cfg_f[M.CF_HAS_DIRECTION] = 0.0 if phi is None else 1.0
+        if phi is not None:
+            cfg_f[M.CF_UX] = math.cos(2.0 * phi)
+            cfg_f[M.CF_UY] = math.sin(2.0 * phi)
 
-    def _task_observe(self, m):
-        if self.phi is not None:
-            self._obs["direction"][:] = (math.cos(2.0 * self.phi), math.sin(2.0 * self.phi))
+    @classmethod
+    def task_observe(cls, params, cfg, scene, obs_row, layout):
+        if params["phi"] is not None:
+            where, _ = layout["direction"]
+            obs_row[where] = (math.cos(2.0 * params["phi"]), math.sin(2.0 * params["phi"]))
 
-    def _order(self, m):
-        return m["S"] if self.phi is None else m["S_direction"]
-
-    def _reward_terms(self, m, prev, zeta) -> dict:
-        w = self.config["reward_weights"]
-        return {"order": w["order"] * self._order(m) + 0.0,
-                "gain": w["gain"] * (self._order(m) - self._order(prev)) + 0.0,
-                "activity": w["activity"] * self._activity_cost(zeta) + 0.0}
-
-    def _task_info(self, m) -> dict:
-        if self.phi is None:
+    @classmethod
+    def task_info_columns(cls, engine) -> dict:
+        if engine.cfg["direction"] is None:
             return {}
-        return {"S_direction": m["S_direction"], "direction": self.phi}
+        out = engine.scratch.out
+        return {"S_direction": out[:, M.OUT_S_DIRECTION].copy(),
+                "S_kappa_direction": out[:, M.OUT_S_KAPPA_DIRECTION].copy(),
+                "direction": np.array([p["phi"] for p in engine.params])}
 
-    def _render_text(self):
-        text = super()._render_text()
-        if self.phi is not None and getattr(self, "_prev", None):
-            text += f"  S_phi={self._prev['S_direction']:+.3f} phi={math.degrees(self.phi):.0f}"
-        return text
+    @classmethod
+    def task_info(cls, engine, i, out) -> dict:
+        if engine.cfg["direction"] is None:
+            return {}
+        return {"S_direction": out[M.OUT_S_DIRECTION],
+                "S_kappa_direction": out[M.OUT_S_KAPPA_DIRECTION],
+                "direction": engine.params[i]["phi"]}
+
+    @classmethod
+    def task_measure(cls, engine, replicas, stepped):
+        if engine.cfg["observe_defects"]:
+            find_defects_into(engine, engine.index[replicas], None)
+
+
+# ====================================================================== defects
+def find_defects_into(engine, replicas, target):
+    """The paper's finder on each replica; its table into the observation (rows sorted by
+    charge then y then x, or by distance to ``target`` (B, 2) when given) and
+    ``engine.defects``; returns the distances to the targets (or None)."""
+    from ..observables import defect_table
+
+    if not hasattr(engine, "defects"):
+        engine.defects = [None] * engine.num
+    layout = engine.layout
+    dist_out = []
+    for i in replicas:
+        sim = engine.sims[i]
+        found = defect_table(sim)
+        box = sim.tissue.box
+        if target is None:
+            order = np.lexsort((found["x"], found["y"], -found["charge"]))
+            dist = None
+        else:
+            d = np.stack([found["x"], found["y"]], axis=1) - target[i]
+            d -= box * np.round(d / box)
+            dist = np.hypot(d[:, 0], d[:, 1])
+            order = np.lexsort((-found["charge"], dist))
+            dist = dist[order]
+        found = found[order]
+        engine.defects[i] = found
+        dist_out.append(dist)
+        if "defects" in layout:
+            row = engine.obs[i]
+            (tw, tshape), (mw, _) = layout["defects"], layout["defect_mask"]
+            table = np.zeros(tshape, np.float32)
+            mask = np.zeros(tshape[0], np.float32)
+            n = min(len(found), tshape[0])
+            table[:n, 0] = np.clip(found["charge"][:n], -MAX_CHARGE, MAX_CHARGE)
+            table[:n, 1] = np.mod(found["x"][:n], box[0]) / box[0]
+            table[:n, 2] = np.mod(found["y"][:n], box[1]) / box[1]
+            table[:n, 3] = np.clip(found["alignment"][:n], -1.0, 1.0)
+            np.clip(table[:, 1:3], 0.0, 1.0, out=table[:, 1:3])
+            mask[:n] = 1.0
+            row[tw] = table.reshape(-1)
+            row[mw] = mask
+    return dist_out

@@ -112,7 +112,7 @@ class SB3VecEnv(VecEnv):
 
 def make_sb3_vec_env(env_id: str, n_envs: int = 1, seed: int | None = None,
                      max_episode_steps: int | None = None, **options) -> SB3VecEnv:
-    """``n_envs`` copies of a -v1 task as one SB3 ``VecEnv`` (one native vector env). ``seed``:
+    """``n_envs`` copies of a task as one SB3 ``VecEnv`` (one native vector env). ``seed``:
     env ``k`` resets with ``seed + k`` at the first reset (SB3's convention)."""
     kwargs = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
     venv = gym.make_vec(env_id, n_envs, vectorization_mode="vector_entry_point",

@@ -28,11 +28,13 @@ class ZetaMap:
         return self.lo + (a + 1.0) * 0.5 * (self.hi - self.lo)
 
     def action(self, zeta) -> np.ndarray:
-        """float64 action that applies ``zeta`` (not clipped: outside the range it leaves [-1, 1])."""
+        """float64 action that applies ``zeta`` (not clipped: outside the range it leaves
+        [-1, 1])."""
         return 2.0 * (np.asarray(zeta, np.float64) - self.lo) / (self.hi - self.lo) - 1.0
 
     def normalised(self, zeta) -> np.ndarray:
-        """``action(zeta)`` clipped to [-1, 1]: zeta in action units, as the observations show it."""
+        """``action(zeta)`` clipped to [-1, 1]: zeta in action units, as the observations show
+        it."""
         return np.clip(self.action(zeta), -1.0, 1.0)
 
     def cost(self, zeta) -> float:

@@ -80,7 +80,8 @@ class JointEnv(gym.Env):
 
 
 class AgentVecEnv(VecEnv):
-    """One SB3 slot per agent over a ``VecEnv`` of ``JointEnv`` copies (see the module docstring)."""
+    """One SB3 slot per agent over a ``VecEnv`` of ``JointEnv`` copies (see the module
+    docstring)."""
 
     def __init__(self, joint_venv: VecEnv):
         self.venv = joint_venv
@@ -164,7 +165,7 @@ class AgentVecEnv(VecEnv):
         return self._per_slot(self.venv.env_is_wrapped(wrapper_class, copies), indices)
 
 
-def make_agent_vec_env(task="vertex_env/Nematic-v0", n_envs: int = 1, seed: int | None = None,
+def make_agent_vec_env(task="vertex_env/Nematic-v1", n_envs: int = 1, seed: int | None = None,
                        vec_env_cls=DummyVecEnv, vec_env_kwargs: dict | None = None,
                        **options: Any) -> AgentVecEnv:
     """``n_envs`` copies of ``parallel_env(task, flat=True, **options)`` as one ``AgentVecEnv``

@@ -3,33 +3,29 @@ from __future__ import annotations
 
 from pettingzoo.utils import parallel_to_aec, wrappers
 
-from ..envs import factory
+from ..registry import DEFAULT_ID
 from .parallel import VertexParallelEnv
 
 
-def parallel_env(task="vertex_env/Nematic-v0", render_mode=None, config=None, **options):
-    """The multi-agent task as a PettingZoo ``ParallelEnv``: ``VertexParallelEnv`` for the
-    -v0 ids, ``parallel_v1.VertexParallelEnvV1`` for the -v1 ids."""
-    if factory.task_id(task).endswith("-v1"):
-        from .parallel_v1 import VertexParallelEnvV1
-
-        return VertexParallelEnvV1(task, render_mode=render_mode, config=config, **options)
+def parallel_env(task=DEFAULT_ID, render_mode=None, config=None, **options):
+    """The multi-agent task as a PettingZoo ``ParallelEnv`` (``VertexParallelEnv``)."""
     return VertexParallelEnv(task, render_mode=render_mode, config=config, **options)
 
 
-def raw_env(task="vertex_env/Nematic-v0", render_mode=None, config=None, **options):
+def raw_env(task=DEFAULT_ID, render_mode=None, config=None, **options):
     """The AEC version (agents act in turn; the step runs once all live agents have acted)."""
     return parallel_to_aec(parallel_env(task, render_mode=render_mode, config=config, **options))
 
 
-def env(task="vertex_env/Nematic-v0", render_mode=None, config=None, **options):
+def env(task=DEFAULT_ID, render_mode=None, config=None, **options):
     """``raw_env`` with PettingZoo's order-enforcing wrapper (the AEC env to use)."""
     return wrappers.OrderEnforcingWrapper(raw_env(task, render_mode=render_mode, config=config,
                                                   **options))
 
 
 def fixed_task(task):
-    """The trio with the task fixed (the ``*_v0`` modules)."""
+    """The trio with the task fixed (the per-task modules ``nematic``, ``defect_placement``
+    ...)."""
 
     def par(render_mode=None, config=None, **options):
         return parallel_env(task, render_mode=render_mode, config=config, **options)

@@ -1,21 +1,24 @@
-"""The -v1 envs: observations against independent references, time-limit semantics,
-determinism, pickling, failures, the checkers, and v0 left as it was."""
-import hashlib
+"""The task envs: registration, observations against independent references, time-limit
+semantics, determinism, pickling, failures, rendering."""
 import math
 import pickle
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import make_v1, same
-from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
-from test_checkers import SB3_DICT_ADVISORIES
+from conftest import make, same
 
 import vertex_env
 from vertex_env import observables as obs_
-from vertex_env.envs import ConfigError
+from vertex_env.envs import ENV_IDS, ConfigError, NematicEnv
+
+
+def test_ids_registered_on_import_and_by_module_prefix():
+    for env_id in ENV_IDS:
+        assert env_id in gym.registry
+    env = gym.make("vertex_env.envs:vertex_env/Nematic-v1", nx=8, ny=8)
+    assert isinstance(env.unwrapped, NematicEnv)
+    assert vertex_env.envs.register_envs() == list(ENV_IDS)  # idempotent, no re-registration
 
 
 def _bins(points, box, shape):
@@ -34,7 +37,7 @@ def _mean_grid(iy, ix, values, shape):
 
 
 def test_observation_and_info_match_the_observables():
-    env = make_v1("vertex_env/NematicDirected-v1")
+    env = make("vertex_env/NematicDirected-v1")
     u = env.unwrapped
     obs, info = env.reset(seed=4)
     rng = np.random.default_rng(0)
@@ -73,7 +76,7 @@ def test_observation_and_info_match_the_observables():
 
 
 def test_t1_counts_and_zeta_follow_the_simulation():
-    env = make_v1(control_interval=2.0, p0=3.6, zeta=-0.3)
+    env = make(control_interval=2.0, p0=3.6, zeta=-0.3)
     u = env.unwrapped
     _, info = env.reset(seed=1)
     start = len(u.sim.t1_events)
@@ -88,7 +91,7 @@ def test_t1_counts_and_zeta_follow_the_simulation():
 
 def test_regions_follow_the_cells_or_stay():
     for update in ("step", "reset"):
-        env = make_v1(region_update=update, regions=(2, 2))
+        env = make(region_update=update, regions=(2, 2))
         u = env.unwrapped
         env.reset(seed=2)
         first = u.region_of_cell
@@ -105,7 +108,7 @@ def test_regions_follow_the_cells_or_stay():
 
 
 def test_cells_action_mode():
-    env = make_v1(action_mode="cells")
+    env = make(action_mode="cells")
     assert env.action_space.shape == (64,)
     env.reset(seed=0)
     a = np.linspace(-1, 1, 64).astype(np.float32)
@@ -118,7 +121,7 @@ def test_horizon_is_registered_and_the_env_never_truncates():
     for env_id, horizon in (("vertex_env/Nematic-v1", 50), ("vertex_env/DefectPlacement-v1", 100)):
         assert gym.spec(env_id).max_episode_steps == horizon
         assert gym.spec(env_id).vector_entry_point is not None
-    env = make_v1(max_episode_steps=3)
+    env = make(max_episode_steps=3)
     env.reset(seed=0)
     a = np.zeros(env.action_space.shape, np.float32)
     flags = [env.step(a)[2:4] for _ in range(3)]
@@ -130,20 +133,20 @@ def test_horizon_is_registered_and_the_env_never_truncates():
         assert not terminated and not truncated
 
 
-def test_v0_only_options_are_refused_with_their_replacement():
+def test_options_of_the_removed_v0_envs_are_refused_with_their_replacement():
     with pytest.raises(ConfigError, match="max_episode_steps"):
-        make_v1(episode_steps=10)
+        make(episode_steps=10)
     with pytest.raises(ConfigError, match="start_index"):
-        make_v1(fixed_tissue=True)
-    env = make_v1()
+        make(fixed_tissue=True)
+    env = make()
     with pytest.raises(ConfigError, match="cannot change at reset"):
         env.reset(options={"p0": 3.5})
     with pytest.raises(ConfigError, match="fixed-step"):
-        make_v1(integrator="adaptive")
+        make(integrator="adaptive")
 
 
 def test_bad_actions_raise_before_the_tissue_moves():
-    env = make_v1()
+    env = make()
     env.reset(seed=0)
     t = env.unwrapped.sim.t
     for bad in (np.zeros((3, 3), np.float32), np.full((4, 4), np.nan, np.float32),
@@ -162,8 +165,8 @@ def _episode(env, seed, n=5):
     return out
 
 
-def test_same_seed_same_episode_and_start_states(v1_id):
-    a, b = make_v1(v1_id), make_v1(v1_id)
+def test_same_seed_same_episode_and_start_states(env_id):
+    a, b = make(env_id), make(env_id)
     same(_episode(a, 7), _episode(b, 7))
     starts = {a.reset(seed=s)[1]["start_index"] for s in range(12)}
     assert len(starts) > 1  # the bank is sampled
@@ -171,8 +174,8 @@ def test_same_seed_same_episode_and_start_states(v1_id):
     assert info["start_index"] == 2
 
 
-def test_pickled_env_continues_identically(v1_id):
-    env = make_v1(v1_id)
+def test_pickled_env_continues_identically(env_id):
+    env = make(env_id)
     _episode(env, 3, 2)
     clone = pickle.loads(pickle.dumps(env))
     a = np.full(env.action_space.shape, 0.3, np.float32)
@@ -180,10 +183,25 @@ def test_pickled_env_continues_identically(v1_id):
         same(env.step(a), clone.step(a))
 
 
+def test_flat_observation_matches_dict_and_terms_sum_to_the_reward(env_id):
+    d, f = make(env_id), make(env_id, flat=True)
+    lay = d.unwrapped.flat_layout
+    rng = np.random.default_rng(1)
+    od, _ = d.reset(seed=5)
+    of, _ = f.reset(seed=5)
+    for _ in range(3):
+        for key, (where, shape) in lay.items():
+            np.testing.assert_array_equal(of[where].reshape(shape), od[key])
+        a = rng.uniform(-1, 1, d.action_space.shape).astype(np.float32)
+        od, r, _, _, info = d.step(a)
+        of, rf, _, _, _ = f.step(a)
+        assert r == rf == sum(info["reward_terms"].values())
+
+
 # ---------------------------------------------------------------------------- failures
 def test_failure_ends_the_episode_cleanly(tmp_path):
     # dt = 0.5 is far above the stable step: the tissue inverts within a few control steps
-    env = make_v1(dt=0.5, control_interval=1.0, warmup=0.0, failure_dir=str(tmp_path),
+    env = make(dt=0.5, control_interval=1.0, warmup=0.0, failure_dir=str(tmp_path),
                   max_episode_steps=200)
     env.reset(seed=1)
     a = np.full(env.action_space.shape, -1.0, np.float32)
@@ -204,62 +222,9 @@ def test_failure_ends_the_episode_cleanly(tmp_path):
     assert env.unwrapped.failure is None
 
 
-# ---------------------------------------------------------------------------- checkers
-@pytest.mark.parametrize("flat", [False, True])
-def test_gymnasium_check_env(v1_id, flat):
-    env = make_v1(v1_id, flat=flat, render_mode="rgb_array")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        gym_check_env(env.unwrapped)
-    # the checker also tries render_mode="human": headless, our one warning says so
-    assert [str(w.message) for w in caught if "render_mode='human'" not in str(w.message)] == []
-
-
-def test_sb3_check_env(v1_id):
-    flat = make_v1(v1_id, flat=True)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        sb3_check_env(flat.unwrapped)
-    assert [str(w.message) for w in caught] == []
-    d = make_v1(v1_id)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        sb3_check_env(d.unwrapped)
-    assert [str(w.message) for w in caught
-            if not any(s in str(w.message) for s in SB3_DICT_ADVISORIES)] == []
-
-
-def test_render_marks_the_tissue(v1_id):
-    env = make_v1(v1_id, render_mode="rgb_array")
+# ---------------------------------------------------------------------------- rendering
+def test_render_marks_the_tissue(env_id):
+    env = make(env_id, render_mode="rgb_array")
     env.reset(seed=0)
     frame = env.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.std() > 10
-
-
-# ---------------------------------------------------------------------------- v0 unchanged
-# Recorded with the v0 env code of main at b21eb8d (before v1) on the core of main at 11d1d81
-# (whose T1 phase at the end of each step changed the 12x12 trajectory; the 8x8 ones were the
-# same before): the v0 envs must keep these bits. A core change that changes trajectories
-# (tests/simulation/test_digests.py says so) changes them too; record them again then.
-V0_DIGESTS = {
-    ("vertex_env/Nematic-v0", ()): "b57dffd08858d8ee",
-    ("vertex_env/NematicDirected-v0", (("observe_defects", False),)): "e46d1b0a391eb213",
-    ("vertex_env/DefectPlacement-v0", (("nx", 12), ("ny", 12))): "83c313c52b74a7d2",
-}
-
-
-@pytest.mark.parametrize("key", list(V0_DIGESTS))
-def test_v0_envs_are_unchanged(key):
-    env_id, extra = key
-    kw = {"nx": 8, "ny": 8, "flat": True, "episode_steps": 6, **dict(extra)}
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        env = gym.make(env_id, **kw)
-    h = hashlib.sha1()
-    env.reset(seed=3)
-    rng = np.random.default_rng(1)
-    for _ in range(6):
-        obs, r, _, _, _ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
-        h.update(np.ascontiguousarray(obs).tobytes())
-        h.update(np.float64(r).tobytes())
-    assert h.hexdigest()[:16] == V0_DIGESTS[key]
