@@ -1,4 +1,6 @@
-"""The package's modules and their module-level imports, read with ``ast`` (nothing imported).
+"""The package's modules and their imports, read with ``ast`` (nothing imported): the
+module-level ones (``import_graph``), and every one, function bodies included
+(``import_graph(lazy=True)``, ``lazy_imports``).
 
 (A uniquely named module rather than conftest.py, as in ``tests/observables/obs_fields.py``.)
 """
@@ -51,31 +53,63 @@ def module_level_nodes(tree):
                     stack.extend(child.body if isinstance(child, ast.ExceptHandler) else [child])
 
 
-def import_graph() -> dict:
-    """{module: set of package modules it imports at module level}. ``from a import b`` points
-    at ``a.b`` when that is a module, else at ``a``; the implicit import of parent packages
-    is not an edge (a parent is always initialised first)."""
+def _targets(module, node, files) -> list:
+    """The modules an import node names (package modules as far as they exist, others as
+    written)."""
+    if isinstance(node, ast.Import):
+        return [a.name for a in node.names]
+    base = _resolve(module, node.level, node.module, files)
+    out = []
+    for a in node.names:
+        sub = f"{base}.{a.name}" if base else a.name
+        out.append(sub if sub in files else base)
+    return out
+
+
+def _own(target, files) -> str:
+    """The package module ``target`` is or lies in ('' for another package's)."""
+    while target and target not in files:  # import of a.b.c where a.b.c is not ours
+        target = target.rpartition(".")[0]
+    return target
+
+
+def import_graph(lazy: bool = False) -> dict:
+    """{module: set of package modules it imports}: at module level, or with ``lazy`` anywhere
+    (function and class bodies too: every import node of the tree). ``from a import b``
+    points at ``a.b`` when that is a module, else at ``a``; the implicit import of parent
+    packages is not an edge (a parent is always initialised first)."""
     files = module_files()
     graph = {}
     for module, path in files.items():
         tree = ast.parse(path.read_text(), str(path))
+        nodes = ast.walk(tree) if lazy else module_level_nodes(tree)
         edges = set()
-        for node in module_level_nodes(tree):
-            targets = []
-            if isinstance(node, ast.Import):
-                targets = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                base = _resolve(module, node.level, node.module, files)
-                for a in node.names:
-                    sub = f"{base}.{a.name}" if base else a.name
-                    targets.append(sub if sub in files else base)
-            for t in targets:
-                while t and t not in files:  # import of a.b.c where a.b.c is not ours
-                    t = t.rpartition(".")[0]
-                if t and t != module:
-                    edges.add(t)
+        for node in nodes:
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                for t in _targets(module, node, files):
+                    t = _own(t, files)
+                    if t and t != module:
+                        edges.add(t)
         graph[module] = edges
     return graph
+
+
+def lazy_imports() -> list:
+    """``(module, line, imported name)`` of every import inside a function or class body of
+    another package (``_own`` of it is empty)."""
+    files = module_files()
+    out = []
+    for module, path in files.items():
+        tree = ast.parse(path.read_text(), str(path))
+        top = {id(n) for n in module_level_nodes(tree)}
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.Import, ast.ImportFrom)) and id(node) not in top:
+                if isinstance(node, ast.ImportFrom) and node.level > 0:
+                    continue  # relative: the package's own
+                for t in _targets(module, node, files):
+                    if not _own(t, files):
+                        out.append((module, node.lineno, t))
+    return out
 
 
 def cycles(graph) -> list:

@@ -1,9 +1,16 @@
-"""The package's structure, read from its source with ``ast``: no import cycle, and no module
-reading another module's underscore names. Each allowlist below holds what lives in files
-this branch did not own (the core kernels, envs/, marl/, agents/, reproduce/); when a fix
-lands, its entry must go (a stale entry fails the test), so the lists only shrink."""
+"""The package's structure, read from its source with ``ast``: no import cycle among the
+package's own modules (``vertex_env.*``, ``agents.*``), counting the imports inside functions
+too, and no module reading another module's underscore names. Each allowlist below holds what
+lives in files this branch did not own (the core kernels, envs/, marl/, agents/, reproduce/);
+when a fix lands, its entry must go (a stale entry fails the test), so the lists only shrink.
+
+The one list that is not about the package's own modules: the third-party packages that may be
+imported inside a function (``LAZY_THIRD_PARTY``), the optional heavy dependencies that
+``import vertex_env`` must not load, and the base dependencies."""
+import sys
+
 import pytest
-from package_graph import cycles, import_graph, private_uses
+from package_graph import cycles, import_graph, lazy_imports, private_uses
 
 # Import edges that close a cycle (none since threads became a layer above the physics:
 # parallel.py imports compose.py and t1.py, neither imports it).
@@ -14,9 +21,23 @@ KNOWN_CYCLE_EDGES = set()
 KNOWN_PRIVATE_USES = set()  # issue 13 replaced the last ones by public seams
 
 
+# third-party packages a function may import when it runs: the optional heavy ones (the extras
+# of pyproject.toml and what they bring) and the base dependencies (numba, whose threads are
+# configured before its first use; tqdm's progress bars)
+LAZY_THIRD_PARTY = {"torch", "stable_baselines3", "ray", "dask", "distributed", "h5py",
+                    "matplotlib", "gymnasium", "pettingzoo", "imageio", "PIL", "yaml",
+                    "tensorboard", "scipy", "numpy", "numba", "tqdm"}
+
+
 @pytest.fixture(scope="module")
 def graph():
     return import_graph()
+
+
+@pytest.fixture(scope="module")
+def full_graph():
+    """Every import, function bodies included."""
+    return import_graph(lazy=True)
 
 
 def test_the_graph_sees_the_package(graph):
@@ -34,6 +55,37 @@ def test_no_import_cycle(graph):
     assert cycles(pruned) == []
     if KNOWN_CYCLE_EDGES:
         assert cycles(graph) != [], "the allowlisted cycle is gone: empty KNOWN_CYCLE_EDGES"
+
+
+def test_no_import_cycle_counting_the_imports_inside_functions(full_graph):
+    # no allowlist: a function-level import that closes a cycle is a cycle
+    assert cycles(full_graph) == []
+
+
+def test_the_full_graph_sees_the_imports_inside_functions(graph, full_graph):
+    # the factory imports the multi-agent layer in its "marl" route only
+    assert "vertex_env.marl" in full_graph["vertex_env.envs.factory"]
+    assert "vertex_env.marl" not in graph["vertex_env.envs.factory"]
+    assert "agents.stats" in full_graph["agents"]  # agents/__init__'s lazy names
+    for m, ts in graph.items():
+        assert ts <= full_graph[m], m
+
+
+def test_the_registry_is_below_the_envs_and_the_multi_agent_layer(full_graph):
+    reg = full_graph["vertex_env.registry"]
+    assert not {t for t in reg if t.startswith(("vertex_env.envs", "vertex_env.marl"))}, reg
+    assert "vertex_env.registry" in full_graph["vertex_env.envs"]
+    assert "vertex_env.registry" in full_graph["vertex_env.marl.parallel"]
+    for m, ts in full_graph.items():  # the multi-agent layer never reaches back to the factory
+        if m.startswith("vertex_env.marl"):
+            assert "vertex_env.envs.factory" not in ts, m
+
+
+def test_only_listed_third_party_packages_are_imported_inside_functions():
+    stdlib = set(sys.stdlib_module_names)
+    found = {(m, t) for m, _, t in lazy_imports()
+             if t.split(".")[0] not in stdlib | LAZY_THIRD_PARTY}
+    assert not found, f"imports inside functions of unlisted packages: {sorted(found)}"
 
 
 def test_threads_are_a_layer_above_the_physics(graph):
@@ -71,10 +123,21 @@ def test_the_checker_catches_what_it_should(tmp_path, monkeypatch):
     (pkg / "a.py").write_text("from . import b\nclass A:\n    def f(self, o):\n"
                               "        self._own = 1\n        return o._secret, self._own\n")
     (pkg / "b.py").write_text("from .a import _hidden\nfrom . import a\n")
+    # a cycle closed inside a function, relative and absolute, through a subpackage
+    sub = pkg / "sub"
+    sub.mkdir()
+    (sub / "__init__.py").write_text("")
+    (sub / "c.py").write_text("import json\n\ndef f():\n    from ..d import g\n    return g\n")
+    (pkg / "d.py").write_text("class D:\n    def m(self):\n"
+                              "        import vertex_env.sub.c as c\n        import torch\n"
+                              "        return c, torch\n")
     monkeypatch.setattr(package_graph, "ROOT", tmp_path)
     monkeypatch.setattr(package_graph, "PACKAGES", ("vertex_env",))
     assert package_graph.cycles(package_graph.import_graph()) == [["vertex_env.a",
                                                                   "vertex_env.b"]]
+    assert package_graph.cycles(package_graph.import_graph(lazy=True)) == [
+        ["vertex_env.a", "vertex_env.b"], ["vertex_env.d", "vertex_env.sub.c"]]
+    assert [(m, t) for m, _, t in package_graph.lazy_imports()] == [("vertex_env.d", "torch")]
     assert {t for _, _, t in package_graph.private_uses()} == {
         "o._secret", "from vertex_env.a import _hidden"}
 
