@@ -113,7 +113,6 @@ def _failure_dir(name, v):
 
 COMMON_RULES = {
     "control_interval": lambda n, v: check_float(n, v, 0.0, 1e6, lo_open=True),
-    "episode_steps": lambda n, v: check_int(n, v, 1, 10**7),
     "warmup": lambda n, v: check_float(n, v, 0.0, 1e7),
     "action_mode": lambda n, v: check_choice(n, v, ("regions", "cells")),
     "regions": _regions,
@@ -123,14 +122,10 @@ COMMON_RULES = {
     "max_defects": lambda n, v: check_int(n, v, 1, 1024),
     "observe_defects": check_bool,
     "flat": check_bool,
-    "fixed_tissue": check_bool,
     "failure_penalty": lambda n, v: check_float(n, v, 0.0, 1e9),
     "failure_dir": _failure_dir,
     "render_width": lambda n, v: None if v is None else check_int(n, v, 64, 4096),
 }
-
-# options that define the spaces: set them at make time, a reset may not change them
-SPACE_KEYS = ("action_mode", "regions", "grid", "max_defects", "observe_defects", "flat")
 
 
 def scene_dict(value, where="scene"):
