@@ -32,7 +32,7 @@ from .mesh.halfedge import (
 )
 from .periodic import wrap
 from .scene import Scene
-from .stepper import advance, allocate_work, state_rates
+from .stepper import advance, allocate_work, reset_work, state_rates
 
 Energy = namedtuple("Energy", ["passive", "line_tension", "total"])
 Energy.__doc__ = "e_VM, sum_j gamma_j l_j, and their sum (the paper's Fig. 1c energy)."
@@ -528,7 +528,7 @@ class Simulation:
         self._params[:] = other._params
         self._events = [e.copy() for e in other._events]
         self._t1_tally = getattr(other, "_t1_tally", (0, 0))
-        self._work.calls[:] = 0
+        reset_work(self._work)  # as a fresh copy's: no T1 stamps of this simulation's history
         return self
 
     # ------------------------------------------------------------------ checkpoints

@@ -78,6 +78,16 @@ def allocate_work(nv: int, nj: int, nc: int, threaded: bool = False) -> Work:
     )
 
 
+def reset_work(work: Work) -> None:
+    """Put ``work`` back, in place, to what ``allocate_work`` gives: a restored state then steps
+    exactly as a fresh copy of it would (the T1 stamps ``touched`` of another history would
+    refuse T1s at the same step numbers, a stale ``status`` would skip the first wrap)."""
+    for name in WORK_FIELDS:
+        getattr(work, name)[...] = 0
+    work.status[...] = 1
+    work.touched[...] = -1
+
+
 @inline_kernel
 def validate(tissue, geom, work, params, flags, chunks):
     """Geometry of the current positions; non-OK status if the state is broken."""

@@ -69,7 +69,6 @@ class StepEngine:
         self._bank = None
         self._batch = None
         self._lists = None
-        self._fresh_work = None
         self._active = np.ones(self.num, np.int64)
         self.episode = np.full(self.num, -1, np.int64)
         self.step_count = np.zeros(self.num, np.int64)
@@ -131,17 +130,9 @@ class StepEngine:
                 if self.sims[k] is None:
                     self.sims[k] = state.copy()
                     self.geoms[k] = self.sims[k].geometry()  # its own buffers, kept live
-            # the step loop's work space of a fresh copy, which every episode starts from
-            self._fresh_work = tuple(a.copy() for a in self.sims[i].kernel_state.work)
             self._lists = None
             self._batch = None
-        self.sims[i].restore(state)
-        # ``restore`` leaves the step loop's work space as the last episode left it, and its
-        # T1 stamps (``work.touched``: the step number at which a vertex last took part in a
-        # T1) then refuse T1s at the same step numbers of this episode: put back what a fresh
-        # copy has, in place (a batch holds these arrays)
-        for dst, src in zip(self.sims[i].kernel_state.work, self._fresh_work):
-            dst[...] = src
+        self.sims[i].restore(state)  # in place (a batch holds these arrays), work space too
         if self.failed[i]:
             self._batch = None  # the batch keeps a failed replica out: build it again
         if self.scratch is None:
