@@ -283,10 +283,10 @@ class Simulation:
             remedy = "report this tiling: the T1 rule met a configuration it cannot resolve"
         elif status == P.CROSSING:
             remedy = ("the tissue has left the regime the paper's rules describe (a junction "
-                      "longer than 10 l0 folded over, or a vertex passed through an edge of "
+                      "longer than 30 l0 folded over, or a vertex passed through an edge of "
                       "its own cell: no T1 undoes that): "
                       + ("" if self.scene.crossings == "repair" else
-                         "Scene(crossings='repair') repairs junctions up to 10 l0 that turned "
+                         "Scene(crossings='repair') repairs junctions up to 30 l0 that turned "
                          "inside out, ")
                       + "weaker activity or a smaller dt avoids them, and "
                         "Scene(crossings='allow') goes on regardless")

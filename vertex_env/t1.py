@@ -279,43 +279,57 @@ def start_hold(tissue, v, hold_time):
 
 
 @kernel
-def vertex_folded(tissue, edge, v):
-    """``fan_reversed`` from the fresh edge vectors: for a three-fold vertex the cheap test (a
-    proper fan has at most one reflex gap, so at least two left turns; a reversed one, whose
-    gaps add up to two turns, at most one), for a four-fold one ``fan_reversed`` itself."""
-    ha = tissue.vertex_he[v]
-    hb = ccw_next(tissue, ha)
-    hc = ccw_next(tissue, hb)
-    if ccw_next(tissue, hc) != ha:
-        return fan_reversed(tissue, v)
+def vertex_folded(vertex_he, he_prev, edge, v):
+    """``fan_reversed`` from the fresh edge vectors, reading only the arrays it needs (a kernel
+    called per junction that takes the tissue tuple pays a reference count per array per call).
+    A three-fold vertex: a proper fan has at most one reflex gap, so at least two left turns; a
+    reversed one, whose gaps add up to two turns, at most one. Other degrees: the gaps added."""
+    ha = vertex_he[v]
+    hb = he_prev[ha] ^ 1
+    hc = he_prev[hb] ^ 1
     ax, ay = out_vector(edge, ha)
     bx, by = out_vector(edge, hb)
-    cx, cy = out_vector(edge, hc)
-    left = 0
-    if ax * by - ay * bx > 0.0:
-        left += 1
-    if bx * cy - by * cx > 0.0:
-        left += 1
-    if cx * ay - cy * ax > 0.0:
-        left += 1
-    return left < 2
+    if he_prev[hc] ^ 1 == ha:
+        cx, cy = out_vector(edge, hc)
+        left = 0
+        if ax * by - ay * bx > 0.0:
+            left += 1
+        if bx * cy - by * cx > 0.0:
+            left += 1
+        if cx * ay - cy * ax > 0.0:
+            left += 1
+        return left < 2
+    total = 0.0
+    h = ha
+    while True:
+        h = he_prev[h] ^ 1
+        bx, by = out_vector(edge, h)
+        gap = np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
+        if gap < 0.0:
+            gap += 2.0 * np.pi
+        total += gap
+        ax = bx
+        ay = by
+        if h == ha:
+            break
+    return total > 3.0 * np.pi
 
 
 @kernel
-def shortest_at(tissue, lengths, v):
+def shortest_at(vertex_he, he_prev, lengths, v):
     """The shortest junction at vertex ``v``."""
-    h0 = tissue.vertex_he[v]
+    h0 = vertex_he[v]
     best = h0 >> 1
-    h = ccw_next(tissue, h0)
+    h = he_prev[h0] ^ 1
     while h != h0:
         if lengths[h >> 1] < lengths[best]:
             best = h >> 1
-        h = ccw_next(tissue, h)
+        h = he_prev[h] ^ 1
     return best
 
 
 @kernel
-def scan_inversions(alive, lengths, low, high, cand, tissue, edge):
+def scan_inversions(alive, lengths, low, high, cand, he_origin, vertex_he, he_prev, edge):
     """Live junctions with ``low <= length < high`` that have turned inside out: an end's fan
     has turned round (``vertex_folded``) and the junction is the shortest there (the one that
     swung through; a fold made by a shorter junction is the T1 rule's). Into ``cand`` sorted
@@ -328,8 +342,9 @@ def scan_inversions(alive, lengths, low, high, cand, tissue, edge):
         if length < low or length >= high:
             continue
         for end in range(2):
-            v = tissue.he_origin[2 * j + end]
-            if vertex_folded(tissue, edge, v) and shortest_at(tissue, lengths, v) == j:
+            v = he_origin[2 * j + end]
+            if vertex_folded(vertex_he, he_prev, edge, v) and \
+                    shortest_at(vertex_he, he_prev, lengths, v) == j:
                 insert_by_length(cand, n, j, lengths)
                 n += 1
                 break
@@ -344,7 +359,7 @@ def repair_inversions(tissue, geom, work, params, flags, pos):
     l0 = params[L0]
     cand = work.candidates
     n = scan_inversions(tissue.junction_alive, geom.length, l0, REPAIR_WATCH * l0, cand,
-                        tissue, geom.edge)
+                        tissue.he_origin, tissue.vertex_he, tissue.he_prev, geom.edge)
     if n == 0:
         return 0
     step = tissue.counters[COUNTER_STEP]
