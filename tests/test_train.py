@@ -1,7 +1,6 @@
 """Smoke trainings through ``train.main`` (tiny: a few hundred timesteps on 8 x 8 tissues):
 several seeds in one command on the native vector env with VecNormalize and the validation
-callback, the evaluation loading the statistics, resuming, the multi-agent route, SAC, and a
--v0 id on Gymnasium envs."""
+callback, the evaluation loading the statistics, resuming, the multi-agent route and SAC."""
 import json
 import os
 import sys
@@ -185,16 +184,6 @@ def test_sac_defect_placement_v1(tmp_path):
                          "--timesteps", "128", "--n-envs", "2", "--hyperparams", hyper,
                          "--out", str(tmp_path / "sac"), *V1_TINY])
     assert "final_distance" in (tmp_path / "sac" / "seed0" / "evaluation.md").read_text()
-    assert result["timesteps"] >= 128
-
-
-def test_v0_id_on_gymnasium_envs(tmp_path):
-    result = train.main(["--env", "vertex_env/Nematic-v0", "--timesteps", "128", "--vec",
-                         "dummy", "--n-envs", "2", "--hyperparams", json.dumps({"n_steps": 32}),
-                         "--nx", "8", "--ny", "8", "--episode-steps", "4", "--eval-episodes",
-                         "2", "--eval-freq", "64", "--val-episodes", "2", "--out",
-                         str(tmp_path / "v0")])
-    assert (tmp_path / "v0" / "seed0" / "best_model.zip").exists()
     assert result["timesteps"] >= 128
 
 

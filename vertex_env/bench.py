@@ -259,29 +259,28 @@ class VectorRow:
     env_id: str
     nx: int
     envs: int
-    sync_env_steps_per_s: float  # gymnasium.vector.SyncVectorEnv: each env advances its tissue
-    batched_env_steps_per_s: float  # vertex_env.envs.BatchedVectorEnv: tissues in one call
+    sync_env_steps_per_s: float  # gymnasium.vector.SyncVectorEnv over gymnasium.make(env_id)
+    batched_env_steps_per_s: float  # the id's native vector env: every tissue in one call
     ratio: float
 
 
-def bench_vector_env(envs=(1, 8, 64), nx=16, env_id="vertex_env/Nematic-v0", steps=3, repeats=3,
+def bench_vector_env(envs=(1, 8, 64), nx=16, env_id="vertex_env/Nematic-v1", steps=3, repeats=3,
                      progress=None, **env_kwargs):
     """Env steps per second (B envs x vector steps / s) of a real vector env, Gymnasium's
-    ``SyncVectorEnv`` against ``BatchedVectorEnv`` on the same envs, seeds and actions
-    (observations, rewards and infos included)."""
+    ``SyncVectorEnv`` against the id's native vector env (``gymnasium.make_vec(...,
+    vectorization_mode="vector_entry_point")``, which returns the same bits) on the same seeds
+    and actions."""
     import gymnasium as gym
     import numpy as np
-    from gymnasium.vector import SyncVectorEnv
 
     from . import envs as _envs  # noqa: F401  (registers the ids)
-    from .envs.vector import BatchedVectorEnv
 
+    env_kwargs = {"nx": int(nx), "ny": int(nx), **env_kwargs}
     rows = []
     for b in envs:
-        fns = [lambda: gym.make(env_id, nx=int(nx), ny=int(nx), **env_kwargs) for _ in range(b)]
         rates = []
-        for cls in (SyncVectorEnv, BatchedVectorEnv):
-            vec = cls(fns)
+        for mode in ("sync", "vector_entry_point"):
+            vec = gym.make_vec(env_id, int(b), vectorization_mode=mode, **env_kwargs)
             vec.reset(seed=0)
             actions = np.zeros(vec.action_space.shape, np.float32)
             vec.step(actions)  # warm: compiled kernels, the batch built
@@ -300,7 +299,7 @@ def bench_vector_env(envs=(1, 8, 64), nx=16, env_id="vertex_env/Nematic-v0", ste
 
 def format_vector(rows) -> str:
     return markdown_table(
-        ["env", "size", "envs B", "env steps/s, SyncVectorEnv", "env steps/s, BatchedVectorEnv",
+        ["env", "size", "envs B", "env steps/s, SyncVectorEnv", "env steps/s, native vector env",
          "ratio"],
         [[r.env_id, f"{r.nx}x{r.nx}", str(r.envs), f"{r.sync_env_steps_per_s:,.1f}",
           f"{r.batched_env_steps_per_s:,.1f}", f"{r.ratio:.2f}"] for r in rows])

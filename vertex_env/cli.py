@@ -308,11 +308,10 @@ def cmd_bench(args) -> int:
         print("vertex-env bench: no vector-env table: it needs gymnasium (the [envs] extra)",
               file=sys.stderr)
     elif args.vector:
-        print(f"vertex-env bench: vector envs of {args.vector} Nematic-v0 envs of "
-              f"{args.batch_size}x{args.batch_size}, SyncVectorEnv against BatchedVectorEnv",
+        print(f"vertex-env bench: vector envs of {args.vector} Nematic-v1 envs of "
+              f"{args.batch_size}x{args.batch_size}, SyncVectorEnv against the native one",
               file=sys.stderr, flush=True)
         vrows = bench.bench_vector_env(envs=args.vector, nx=args.batch_size,
-                                       observe_defects=False,
                                        progress=lambda r: print(f"  B = {r.envs}: ratio "
                                                                 f"{r.ratio:.2f}", file=sys.stderr,
                                                                 flush=True))
@@ -388,7 +387,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--interval", type=float, default=1.0,
                        help="simulated time per env step in the batch table (default 1.0)")
     bench.add_argument("--envs", action="store_true",
-                       help="the environment tables instead: v0 against v1 on one core (16x16, "
+                       help="the environment tables instead: the tasks on one core (16x16, "
                             "32x32, DefectPlacement 24x24), the native vector env at --vector "
                             "replicas on max(--threads) threads")
     bench.set_defaults(func=cmd_bench)

@@ -66,7 +66,7 @@ def test_bench_prints_a_table(tmp_path, capsys):
     table = capsys.readouterr().out
     assert "| full | 8x8 | 64 | 2 |" in table  # the threads table
     assert "| 6x6 | 3 | 0.2 |" in table  # the batch table
-    assert "| vertex_env/Nematic-v0 | 6x6 | 2 |" in table  # the vector-env table
+    assert "| vertex_env/Nematic-v1 | 6x6 | 2 |" in table  # the vector-env table
     assert "steps/s (wall)" in table and "steps/s (cpu)" in table and "ns/cell/step" in table
     sizes_table = table.split("\n\n")[0]
     assert sizes_table.count("passive") == 2 and sizes_table.count("full") == 2
