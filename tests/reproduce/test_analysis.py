@@ -237,14 +237,15 @@ def test_dynamics_claims_leave_out_runs_stopped_on_a_crossing(monkeypatch):
     assert len(rows) == 1 and rows[0][4] == "n/a" and "every run stopped" in rows[0][3]
 
 
-def test_dynamics_claims_say_how_long_runs_were_crossed_within_their_grace(monkeypatch):
+def test_dynamics_claims_ignore_an_older_runs_crossed_stretches(monkeypatch):
+    """Runs stored under the old crossing grace carry crossed_stretches, crossed_time and
+    crossing_grace attributes: read as any other run, nothing said about them."""
     from vertex_env.reproduce import claims
 
     runs = [*(_dyn_run(lab, s, 1e4, 0.1) for lab in "ABC" for s in range(2))]
-    runs[0].attrs["crossed_stretches"] = "[[2405.0, 2.0], [7000.0, 8.0]]"
-    runs[1].attrs["crossed_stretches"] = "[[300.0, 1.0]]"
+    runs[0].attrs.update(crossed_stretches="[[2405.0, 2.0], [7000.0, 8.0]]", crossed_time=10.0,
+                         crossing_grace=20.0)
     monkeypatch.setattr(claims, "read_runs", lambda path: runs)
-    at = claims.dynamics_claims("unused.h5")[1][2]
-    assert "A: a crossed cell during 11 time units in 3 stretches, the longest 8" in at
-    assert "B: a crossed" not in at
-    assert analysis.crossed_stretches(runs[:2]) == [(300.0, 1.0), (2405.0, 2.0), (7000.0, 8.0)]
+    rows = claims.dynamics_claims("unused.h5")
+    assert rows[1][2] == "8x8, runs that reached the end: A 2 of 2, B 2 of 2, C 2 of 2; t = 10000"
+    assert not any("grace" in str(x) or "crossed" in str(x) for row in rows for x in row)

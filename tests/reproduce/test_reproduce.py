@@ -352,31 +352,82 @@ def test_store_waits_for_another_processs_lock(tmp_path):
         assert f.attrs["written"] == 1
 
 
-def test_a_run_stopped_on_a_crossing_is_carried_on_by_a_grace(client, tmp_path):
-    """8x8, p0 = 3.2, zeta = -0.8, seed 1 crosses at t = 20: without a grace it
-    is stored stopped there; the same spec with a grace continues it from its stop state (a run
-    that never crossed is taken as it is), and gives the records of a run under the grace
-    straight from t = 0."""
-    def run_set(grace):
-        runs = tuple(spec.make_run(label, 1, nx=8, ny=8, p0=3.2, zeta=zeta, t_end=30.0,
-                                   per_decade=6, crossing_grace=grace,
-                                   while_crossed="allow" if grace else "")
-                     for label, zeta in (("X", -0.8), ("Y", -0.5)))  # Y never crosses
-        return spec.RunSet("dynamics", "dynamics", runs)
+def _strong(t_end, **scene):
+    """8x8, p0 = 3.2, seed 1: at zeta = -0.8 a cell crosses itself at t = 20 that the
+    crossing repair does not undo; at zeta = -0.5 none to t = 30."""
+    runs = tuple(spec.make_run(label, 1, nx=8, ny=8, p0=3.2, zeta=zeta, t_end=t_end,
+                               per_decade=6, **scene)
+                 for label, zeta in (("X", -0.8), ("Y", -0.5)))
+    return spec.RunSet("dynamics", "dynamics", runs)
 
-    path, straight = tmp_path / "carried.h5", tmp_path / "straight.h5"
-    first = run_ensemble(run_set(0.0), path, client, resume=False, progress=False)
-    assert first["failed"] == ["X_s1"]
-    then = run_ensemble(run_set(5.0), path, client, resume=True, progress=False)
-    assert then["extended"] == ["X_s1"] and then["skipped"] == ["Y_s1"]
-    run_ensemble(run_set(5.0), straight, client, resume=False, progress=False)
-    with h5py.File(path, "r") as f, h5py.File(straight, "r") as g:
-        a, b = f["runs/X_s1"], g["runs/X_s1"]
-        assert a.attrs["status"] == b.attrs["status"] == "complete"
-        assert json.loads(a.attrs["crossed_stretches"]) == json.loads(b.attrs["crossed_stretches"])
-        assert [round(x) for x, _ in json.loads(a.attrs["crossed_stretches"])] == [20]
-        assert a.attrs["error"] == ""
-        for key in b["records"]:
-            assert np.array_equal(a["records"][key][()], b["records"][key][()],
-                                  equal_nan=True), key
-    assert "1 went on past crossed cells within a grace of 5: " in figures.caption_line(path)
+
+def test_a_run_that_stops_on_a_crossing_is_stored_as_stopped(client, tmp_path):
+    """Under the scene's own policy (the repair), a crossing it leaves stops the run: stored
+    with status "failed", how far it got (steps, its last record) and why (error); counted in
+    the captions; done for --resume, also to a later end time, while the other run extends."""
+    path = tmp_path / "stopped.h5"
+    first = run_ensemble(_strong(30.0), path, client, resume=False, progress=False)
+    assert first["failed"] == ["X_s1"] and not first["errors"]
+    with h5py.File(path, "r") as f:
+        x, y = f["runs/X_s1"], f["runs/Y_s1"]
+        assert json.loads(x.attrs["scene"])["crossings"] == vertex_env.Scene().crossings
+        assert x.attrs["status"] == "failed" and x.attrs["complete"]
+        assert x.attrs["steps"] == 2000 and x.attrs["t_end"] == 30.0
+        assert x["records/time"][-1] == pytest.approx(20.0)
+        assert "step 2000 (t = 20)" in x.attrs["error"] and "crosses itself" in x.attrs["error"]
+        assert y.attrs["status"] == "complete" and y["records/time"][-1] == pytest.approx(30.0)
+        assert not {"crossed_stretches", "crossed_time", "crossing_grace"} & set(x.attrs)
+    assert "2 runs (1 stopped early on a crossing) to t = 30;" in figures.caption_line(path)
+    again = run_ensemble(_strong(30.0), path, client, resume=True, progress=False)
+    assert again["ran"] == [] and again["skipped"] == ["X_s1", "Y_s1"]
+    longer = run_ensemble(_strong(40.0), path, client, resume=True, progress=False)
+    assert longer["extended"] == ["Y_s1"] and longer["skipped"] == ["X_s1"]
+
+
+def _age(path, grace=20.0):
+    """Make the stored runs look like the old paper preset's: a spec with a crossing grace
+    (stepping under 'allow' while crossed), and the attributes it stored."""
+    with h5py.File(path, "r+") as f:
+        for g in f["runs"].values():
+            old = json.loads(g.attrs["spec"])
+            old.update(crossing_grace=grace, while_crossed="allow")
+            g.attrs.update(spec=json.dumps(old, sort_keys=True), crossing_grace=grace,
+                           crossed_stretches="[[2.0, 1.0]]", crossed_time=1.0)
+
+
+def test_stored_runs_of_an_older_spec_are_reported_and_replaced(client, tmp_path):
+    """A file of the old paper preset (crossings 'collapse' and a grace) reads, and its
+    figures say which policy its runs ran under; run again, every run is redone from t = 0
+    and the reason names what changed; the file then holds the new runs only."""
+    path = tmp_path / "old.h5"
+    run_ensemble(_strong(5.0, crossings="collapse"), path, client, resume=False,
+                 progress=False)
+    _age(path)
+    assert [r.spec.scene["crossings"] for r in store.read_runs(path)] == ["collapse"] * 2
+    caption = figures.caption_line(path)
+    assert "2 under crossings='collapse', not the default 'repair'" in caption
+    assert "grace" not in caption and "crossed" not in caption
+    new = _strong(5.0)
+    why = store.plan(path, new.runs)
+    assert {what for what, _ in why.values()} == {"new"}
+    reason = why["X_s1"][1]
+    assert reason.startswith("stored under another spec (crossing_grace: 20.0 -> none; "
+                             "scene.crossings: 'collapse' -> 'repair'; ")
+    assert reason.endswith(": redone from t = 0, replacing it")
+    summary = run_ensemble(new, path, client, resume=True, progress=False)
+    assert sorted(summary["ran"]) == ["X_s1", "Y_s1"] and not summary["extended"]
+    assert summary["redone"] == {"X_s1": reason, "Y_s1": why["Y_s1"][1]}
+    runs = store.read_runs(path)
+    assert [r.attrs["identity"] for r in runs] == [s.identity for s in new.runs]
+    assert not any("crossed_stretches" in r.attrs for r in runs)
+    assert "crossings=" not in figures.caption_line(path)
+    assert store.file_meta(path)["crossings"] == {"repair": 2}
+
+
+def test_redone_runs_are_reported_once_a_reason():
+    from vertex_env.reproduce.cli import _by_reason
+
+    why = {f"A_s{i}": "stored under another spec (x)" for i in range(10)}
+    why["B_s0"] = "end state missing"
+    assert _by_reason(why) == {"stored under another spec (x)": "10 runs (A_s0 ... A_s9)",
+                               "end state missing": "B_s0"}

@@ -1,5 +1,7 @@
 """Run specs and presets: record grids that a longer run extends, the paper's sizes and times,
 cost estimates from the bench rates. No simulation."""
+import json
+
 import numpy as np
 import pytest
 
@@ -85,3 +87,36 @@ def test_t_end_option():
     for bad in ("x", "nonsense=4", "dynamics=-1"):
         with pytest.raises(ValueError):
             parse_t_end(bad, ("dynamics",))
+
+
+def test_every_preset_runs_under_the_scenes_own_crossing_policy():
+    """No part sets a crossing policy or a grace: every run takes ``Scene``'s default (the
+    crossing repair); a policy given by hand still reaches the scene."""
+    from vertex_env import Scene
+
+    default = Scene().crossings
+    for preset in spec.PRESETS:
+        for part in spec.PARTS:
+            rs = spec.part_set(preset, part)
+            assert {r.scene["crossings"] for r in rs.runs} == {default}, (preset, part)
+            assert "grace" not in rs.description
+            assert not set(spec.LEGACY_FIELDS) & set(rs.runs[0].to_dict())
+    run = spec.make_run("A", 0, nx=8, ny=8, p0=3.2, zeta=-0.18, t_end=5.0, crossings="raise")
+    assert run.scene["crossings"] == "raise"
+
+
+def test_an_older_specs_grace_fields_are_read_and_ignored():
+    """A stored spec of the old paper preset (a grace, stepping under 'allow', scene under
+    'collapse') reads; it is another spec than today's, and ``differences`` says how."""
+    new = spec.make_run("A", 0, nx=8, ny=8, p0=3.2, zeta=-0.18, t_end=5.0)
+    old = json.loads(new.to_json())
+    old.update(crossing_grace=20.0, while_crossed="allow", t_end=4.0)
+    old["scene"]["crossings"] = "collapse"
+    read = spec.RunSpec.from_dict(old)
+    assert read.scene["crossings"] == "collapse" and read.identity != new.identity
+    assert spec.differences(old, new) == ["crossing_grace: 20.0 -> none",
+                                          "scene.crossings: 'collapse' -> 'repair'",
+                                          "while_crossed: 'allow' -> none"]
+    assert spec.differences(json.loads(new.with_t_end(9.0).to_json()), new) == []
+    with pytest.raises(ValueError, match="unknown RunSpec fields"):
+        spec.RunSpec.from_dict({**old, "no_such_field": 1})

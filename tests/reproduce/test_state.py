@@ -143,3 +143,46 @@ def test_run_refuses_a_damaged_checkpoint_and_ignores_another_runs(whole, tmp_pa
     path.write_bytes(path.read_bytes()[:-100])  # torn
     with pytest.raises(CheckpointError):
         record.run_one(RUN, checkpoint_dir=tmp_path)
+
+
+def _with_meta(data: bytes, update) -> bytes:
+    """The state ``data`` with ``update(meta)`` applied to its metadata, checksummed anew (a
+    genuine file of an older version)."""
+    def change(arrays):
+        meta = json.loads(arrays["meta"].tobytes().decode())
+        update(meta)
+        arrays["meta"] = np.frombuffer(json.dumps(meta, sort_keys=True).encode(), np.uint8)
+        del arrays["checksum"]
+        arrays["checksum"] = np.frombuffer(array_digest(arrays).encode(), np.uint8)
+    return _rewrite(data, change)
+
+
+def test_a_state_with_an_older_versions_crossing_metadata_reads(whole, tmp_path):
+    """States written under the old crossing grace carried ``crossings`` (its stretches) and a
+    spec with ``crossing_grace``/``while_crossed``: those keys are ignored. A checkpoint of this
+    run's identity resumes as before; one of the old spec's identity is another run's."""
+    cut = record.run_one(RUN, checkpoint_dir=tmp_path, checkpoint_every=0, stop_after_step=250)
+    assert cut["status"] == "interrupted"
+    path = record.checkpoint_path(tmp_path, RUN)
+    legacy = {"since": None, "stretches": [[2.0, 1.0]]}
+    path.write_bytes(_with_meta(path.read_bytes(), lambda m: m.update(crossings=legacy)))
+    assert state.decode(path)["meta"]["crossings"] == legacy
+    resumed = record.run_one(RUN, checkpoint_dir=tmp_path, checkpoint_every=1e9)
+    assert resumed["resumed_from"] == 261 and "crossings" not in resumed
+    _same(whole, resumed)
+
+    def old_spec(meta):
+        meta["spec"].update(crossing_grace=20.0, while_crossed="allow")
+        meta["spec"]["scene"]["crossings"] = "collapse"
+        meta["identity"] = "0" * 40  # what the old spec's identity was: not this run's
+        meta["crossings"] = legacy
+
+    old_state = _with_meta(whole["end_state"], old_spec)
+    meta, _ = state.read_arrays(old_state)
+    assert spec.RunSpec.from_dict(meta["spec"]).scene["crossings"] == "collapse"  # it reads
+    with pytest.raises(ValueError, match="another run"):
+        record.run_one(RUN.with_t_end(6.0), start=old_state)
+    path.write_bytes(old_state)
+    again = record.run_one(RUN, checkpoint_dir=tmp_path, checkpoint_every=1e9)
+    assert again["resumed_from"] == 0  # the old spec's checkpoint is not used
+    _same(whole, again)

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..observables.profiles import DefectProfiles, correlation_from_moments
 from ..stats import mean_ci, student_t_quantile
-from .store import crossed_stretches_of, read_runs
+from .store import read_runs
 
 
 def t95(n: int) -> float:
@@ -64,12 +64,6 @@ def reached(runs) -> list:
 def stop_times(runs) -> list:
     """When the runs that stopped on an instability stopped (their last record), sorted."""
     return sorted(float(r.records["time"][-1]) for r in runs if r.attrs.get("status") == "failed")
-
-
-def crossed_stretches(runs) -> list:
-    """Every (start, length) a run spent with a cell crossing itself under its crossing grace
-    (``RunSpec.crossing_grace``), over ``runs``; runs without a grace have none."""
-    return sorted(tuple(x) for r in runs for x in crossed_stretches_of(r.attrs))
 
 
 def mean_series(runs, key):

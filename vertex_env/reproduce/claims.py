@@ -243,15 +243,7 @@ def dynamics_claims(path) -> list:
             if stops:
                 parts.append(f"{lab}: {len(stops)} of {len(every[lab])} stopped on a crossing "
                              f"at t = {_times(stops)}")
-        out = "" if not parts else " (left out: " + "; ".join(parts) + ")"
-        for lab in labs:
-            spans = A.crossed_stretches(every[lab])
-            if spans:
-                out += (f" ({lab}: a crossed cell during {sum(b for _, b in spans):.0f} time "
-                        f"units in {len(spans)} stretches, the longest "
-                        f"{max(b for _, b in spans):.0f},"
-                        " within the runs' crossing grace)")
-        return out
+        return "" if not parts else " (left out: " + "; ".join(parts) + ")"
 
     def final(lab, key):
         return np.array([float(r.records[key][-1]) for r in groups[lab]])

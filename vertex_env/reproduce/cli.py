@@ -136,6 +136,16 @@ def drawable(files, run_sets, complete_only) -> dict:
     return {k: v for k, v in present.items() if k in done}
 
 
+def _by_reason(why: dict) -> dict:
+    """{reason: "X_s0" or "30 runs (A_s0 ... C_s9)"} from {run: reason}: a part whose stored
+    runs are all of an older spec says so once."""
+    names = {}
+    for name, reason in why.items():
+        names.setdefault(reason, []).append(name)
+    return {reason: ", ".join(ns) if len(ns) <= 3 else f"{len(ns)} runs ({ns[0]} ... {ns[-1]})"
+            for reason, ns in names.items()}
+
+
 def run(args) -> int:
     preset = args.preset or "quick"
     out = Path(args.out or f"runs/reproduce-{preset}")
@@ -206,8 +216,8 @@ def run(args) -> int:
                       f"{len(summary['failed'])} stopped on an instability, "
                       f"{len(summary['errors'])} errors ({summary['wall_s']} s) -> "
                       f"{files[rs.name]}", file=sys.stderr, flush=True)
-                for name, why in summary["redone"].items():
-                    print(f"    {name}: {why}", file=sys.stderr)
+                for why, names in _by_reason(summary["redone"]).items():
+                    print(f"    {names}: {why}", file=sys.stderr)
                 for name, msg in summary["errors"].items():
                     print(f"    error in {name}: {msg}", file=sys.stderr)
                     code = 1

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..scene import Scene
 from . import analysis as A
 from .draw import draw_snapshot
 from .spec import SET_NOTES
@@ -68,9 +69,7 @@ def provenance(path) -> dict:
     out = "" if folder == Path(f"runs/reproduce-{preset}") else f" --out {folder}"
     lo, hi = meta["t_end_stored"]
     return dict(part=part, preset=preset, size=meta.get("size"), n_runs=meta["n_runs"],
-                n_stopped=meta.get("n_stopped", 0), n_crossed=meta.get("n_crossed", 0),
-                crossed_time=meta.get("crossed_time", 0.0),
-                crossing_grace=meta.get("crossing_grace", 0.0),
+                n_stopped=meta.get("n_stopped", 0), crossings=meta.get("crossings", {}),
                 t_end=f"{lo:g}" if lo == hi else f"{lo:g}..{hi:g}",
                 core_hours=meta["cpu_s"] / 3600.0,
                 command=f"vertex-env reproduce --{preset} --only {part}{out}")
@@ -82,9 +81,10 @@ def caption_line(path) -> str:
     notes = []
     if p["n_stopped"]:
         notes.append(f"{p['n_stopped']} stopped early on a crossing")
-    if p["n_crossed"]:
-        notes.append(f"{p['n_crossed']} went on past crossed cells within a grace of "
-                     f"{p['crossing_grace']:g}: {p['crossed_time']:.0f} time units in all")
+    default = Scene().crossings
+    for policy, n in sorted(p.get("crossings", {}).items()):
+        if policy != default:  # runs of an older spec, or of a scene set by hand
+            notes.append(f"{n} under crossings='{policy}', not the default '{default}'")
     if notes:
         runs += f" ({'; '.join(notes)})"
     return (f"{p['size']}x{p['size']}, {runs} to t = {p['t_end']}; measured cost "

@@ -17,9 +17,9 @@ same run. Records are bit-identical to a run that never stopped, because the tra
 depend on how the steps are chunked and every look at the state happens at fixed steps (the MSD
 tracking grid, the record, snapshot and profile steps), none of which depends on the end time.
 
-A spec with a crossing grace (``RunSpec.crossing_grace``) steps over a cell crossing itself for
-at most that long (``Crossings``), under ``RunSpec.while_crossed`` meanwhile, and keeps the
-crossed stretches with the run.
+A run steps under its scene's crossing policy (``Scene.crossings``); a crossing that policy
+leaves stops it (status "failed", the error names the step, time and cells), and what it
+recorded up to there is kept.
 
 This module reads the simulator only through ``Simulation`` and ``vertex_env.observables``.
 """
@@ -233,111 +233,16 @@ def _resume_point(ckpt, spec, start_step):
     """The mid-run checkpoint at ``ckpt`` if it continues this very attempt, else None.
 
     Raises ``io.CheckpointError`` on a damaged, tampered or other-version file; a valid file of
-    another run (other spec identity, other starting point, or past this end) is not used. A
-    checkpoint of the spec without its crossing grace is this run's (it never crossed).
+    another run (other spec identity, other starting point, or past this end) is not used;
+    metadata keys of older versions are ignored.
     """
     if ckpt is None or not ckpt.exists():
         return None
     meta, _ = run_state.read_arrays(ckpt)
-    if (meta["identity"] not in (spec.identity, spec.base_identity)
-            or meta["start_step"] != start_step
+    if (meta["identity"] != spec.identity or meta["start_step"] != start_step
             or meta["steps"] > spec.n_steps):
         return None
     return run_state.decode(ckpt)
-
-
-# --------------------------------------------------------------------------- crossings
-class Crossings:
-    """A run's crossed stretches under ``RunSpec.crossing_grace``.
-
-    A ``CROSSING`` stop (a cell crossing itself at the end of a step call; under the paper's
-    scene, a corner folded across a junction just longer than l0, which no rule undoes) is
-    tolerated while the crossing lasts at most ``grace`` time: the run steps on from the state
-    with the crossing, under the policy ``while_crossed`` if one is given (``"allow"``: without
-    the collapse pass, which keeps such folds in place), looking for crossed cells at every look.
-    The stretch is closed at the first look that finds none (the run returns to its scene's
-    policy) and kept as (start, length); a crossing seen at every look for longer than ``grace``
-    stops the run as without a grace. ``since``: the start of the open stretch (None: no
-    crossing now). Kept in the run's checkpoints and end state, so a resumed run decides as one
-    that never stopped."""
-
-    def __init__(self, grace: float, since=None, stretches=(), while_crossed: str = ""):
-        self.grace = float(grace)
-        self.since = None if since is None else float(since)
-        self.stretches = [(float(a), float(b)) for a, b in stretches]
-        self.while_crossed = str(while_crossed)
-        self.sim = None  # the simulation the last step_to left
-
-    @classmethod
-    def of(cls, spec, meta=None, sim=None):
-        """For ``spec``, from a run state's metadata (None: a fresh run); a state written
-        without (a run stopped on a crossing, continued under a grace) opens a stretch now if
-        it holds a crossed cell."""
-        got = (meta or {}).get("crossings")
-        if got is not None:
-            return cls(spec.crossing_grace, got["since"], got["stretches"], spec.while_crossed)
-        since = None
-        if sim is not None and spec.crossing_grace > 0 and len(sim.crossing_cells()):
-            since = sim.t
-        return cls(spec.crossing_grace, since, (), spec.while_crossed)
-
-    def to_meta(self):
-        """What a run state keeps; None without a grace (a run without one stops at its first
-        crossing, so a state it leaves says nothing about stretches)."""
-        if self.grace <= 0:
-            return None
-        return {"since": self.since, "stretches": [list(x) for x in self.stretches]}
-
-    @property
-    def total(self) -> float:
-        """Time spent crossed, closed stretches only (looks resolve it to ``track_steps``)."""
-        return float(sum(b for _, b in self.stretches))
-
-    def _policy(self, sim, scene_policy):
-        """``sim`` under the crossing policy it should step with now."""
-        want = self.while_crossed if (self.since is not None and self.while_crossed) \
-            else scene_policy
-        if sim.scene.crossings == want:
-            return sim
-        return sim.copy(sim.scene.replace(crossings=want))
-
-    def step_to(self, sim, target: int, scene_policy: str):
-        """Advance ``sim`` to step ``target`` and return the simulation to go on with (a copy
-        under another crossing policy when a stretch opens or closes); raises
-        ``NumericalInstabilityError`` for every failure this grace does not cover; the
-        simulation it leaves is then ``self.sim``."""
-        from ..parameters import CROSSING, STATUS_TEXT
-        from ..simulation import NumericalInstabilityError
-
-        sim = self.sim = self._policy(sim, scene_policy)
-        while sim.steps < target:
-            try:
-                sim.step(int(target - sim.steps))
-                crossed = (self.since is not None and sim.scene.crossings == "allow"
-                           and len(sim.crossing_cells()))
-            except NumericalInstabilityError as exc:
-                if self.grace <= 0 or exc.reason != STATUS_TEXT[CROSSING]:
-                    raise
-                crossed = True
-            if not crossed:
-                if self.since is not None:
-                    self.stretches.append((self.since, sim.t - self.since))
-                    self.since = None
-                    sim = self.sim = self._policy(sim, scene_policy)
-                continue
-            if self.since is None:
-                self.since = sim.t
-                sim = self.sim = self._policy(sim, scene_policy)
-            elif sim.t - self.since > self.grace + 1e-9 * max(1.0, sim.t):  # not rounding
-                cells = tuple(int(c) for c in sim.crossing_cells())
-                raise NumericalInstabilityError(
-                    f"step {sim.steps} (t = {sim.t:.6g}): {STATUS_TEXT[CROSSING]}; cells "
-                    f"{list(cells)}. The crossing persisted from t = {self.since:.6g}, longer "
-                    f"than the run's crossing grace {self.grace:g} (stepping under "
-                    f"crossings='{sim.scene.crossings}'). The simulation keeps this state.",
-                    time=sim.t, step=sim.steps, reason=STATUS_TEXT[CROSSING],
-                    cells=cells) from None
-        return sim
 
 
 # --------------------------------------------------------------------------- the run
@@ -352,16 +257,13 @@ def run_one(spec: RunSpec | dict, checkpoint_dir=None, checkpoint_every: float =
     """Run ``spec`` to its end (or until it fails) and return what it recorded as plain arrays.
 
     ``start``: the end state (``state.encode`` bytes) of a stored, shorter run of the same
-    identity (or, for a spec with a crossing grace, of its ``base_identity``: a run that
-    stopped on a crossing continues from its stop); the run continues from it and returns only
-    what comes after it.
+    identity; the run continues from it and returns only what comes after it.
 
     Returns a dict: ``spec`` (JSON), ``status`` ("complete", "failed" or, only with
     ``stop_after_step``, "interrupted"), ``error``, ``start_step``, ``records`` {name: array},
     ``snapshots`` and ``profiles`` {step: {field: array}}, ``end_state`` (bytes), ``wall_s`` and
     ``cpu_s`` (stepping and recording, summed over resumptions of this attempt), ``steps``,
-    ``steps_per_s``, ``resumed_from`` (step), ``host``, ``pid``, ``crossings``
-    (``Crossings.to_meta``: the crossed stretches of this attempt's whole run).
+    ``steps_per_s``, ``resumed_from`` (step), ``host``, ``pid``.
 
     ``checkpoint_dir``: where to keep the run's checkpoint (None: no checkpoints);
     ``checkpoint_every``: wall seconds between checkpoints (0: at every look at the state).
@@ -382,7 +284,7 @@ def run_one(spec: RunSpec | dict, checkpoint_dir=None, checkpoint_every: float =
     started, cpu_started = time.perf_counter(), time.process_time()
     if start is not None:
         begin = run_state.decode(start, where=f"end state of {spec.name}")
-        if begin["meta"]["identity"] not in (spec.identity, spec.base_identity):
+        if begin["meta"]["identity"] != spec.identity:
             raise ValueError(f"{spec.name}: the end state given is of another run")
         start_step = int(begin["meta"]["steps"])
         if start_step > n_end:
@@ -398,12 +300,10 @@ def run_one(spec: RunSpec | dict, checkpoint_dir=None, checkpoint_every: float =
         wall_before = restored["meta"]["wall_s"]
         cpu_before = restored["meta"]["cpu_s"]
         resumed_from = sim.steps
-        crossings = Crossings.of(spec, restored["meta"], sim)
     elif begin is not None:
         sim, msd = begin["sim"], begin["msd"]
         rows, snaps, profs, wall_before, cpu_before = [], {}, {}, 0.0, 0.0
         resumed_from = sim.steps
-        crossings = Crossings.of(spec, begin["meta"], sim)
     else:
         sim = Simulation(spec.scene_obj)
         msd = MSDRecorder(sim)
@@ -415,7 +315,6 @@ def run_one(spec: RunSpec | dict, checkpoint_dir=None, checkpoint_every: float =
             snaps[0] = snapshot(sim)
         if 0 in profs_at:
             profs[0] = profile(sim, spec.profile_dr)
-        crossings = Crossings.of(spec)
     last_ckpt = time.perf_counter()
     status, error = "complete", None
     stepping = 0.0
@@ -428,9 +327,8 @@ def run_one(spec: RunSpec | dict, checkpoint_dir=None, checkpoint_every: float =
     for s in events[events > sim.steps]:
         t0 = time.perf_counter()
         try:
-            sim = crossings.step_to(sim, int(s), spec.scene_obj.crossings)
-        except NumericalInstabilityError as exc:
-            sim = crossings.sim  # the state the failure left, under the policy it stepped with
+            sim.step(int(s - sim.steps))
+        except NumericalInstabilityError as exc:  # the simulation keeps the state it left
             status, error = "failed", str(exc)
             stepping += time.perf_counter() - t0
             break
@@ -449,7 +347,7 @@ def run_one(spec: RunSpec | dict, checkpoint_dir=None, checkpoint_every: float =
             wall, cpu = elapsed()
             run_state.write(ckpt, run_state.encode(
                 spec=spec, sim=sim, msd=msd, rows=rows, snaps=snaps, profs=profs,
-                start_step=start_step, wall_s=wall, cpu_s=cpu, crossings=crossings.to_meta()))
+                start_step=start_step, wall_s=wall, cpu_s=cpu))
             last_ckpt = now
         if stop:
             status = "interrupted"
@@ -458,11 +356,10 @@ def run_one(spec: RunSpec | dict, checkpoint_dir=None, checkpoint_every: float =
         rows.append(measure(sim, sim.steps, msd.record(sim), spec.undo_window))  # last good
     wall, cpu = elapsed()
     end_state = run_state.encode(spec=spec, sim=sim, msd=msd, start_step=sim.steps,
-                                 wall_s=0.0, cpu_s=0.0, crossings=crossings.to_meta())
+                                 wall_s=0.0, cpu_s=0.0)
     done = sim.steps - steps_start
     return dict(spec=spec.to_json(), status=status, error=error, start_step=start_step,
                 records=_stack(rows), snapshots=snaps, profiles=profs, end_state=end_state,
-                crossings=crossings.to_meta(),
                 wall_s=wall, cpu_s=cpu, steps=sim.steps,
                 steps_per_s=done / stepping if stepping > 0 else float("nan"),
                 resumed_from=resumed_from, host=os.uname().nodename, pid=os.getpid())

@@ -74,6 +74,12 @@ def ns_per_cell_step(cells: int) -> float:
     return float(np.interp(math.log(cells), np.log(sizes), ns))
 
 
+#: ``RunSpec`` fields of older versions, ignored when read: the crossing grace of the paper
+#: preset's runs under ``crossings="collapse"`` (a run stepped over a crossing for up to 20
+#: time units), gone since the scene's default crossing repair.
+LEGACY_FIELDS = ("crossing_grace", "while_crossed")
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One seeded run.
@@ -91,16 +97,9 @@ class RunSpec:
         profile_dr: bin width of the profiles (the paper's 0.2).
         undo_window: a T1 counts as undone when a later T1 within this time restores the
             contact it removed (``observables.undone_fraction``).
-        crossing_grace: how long (time) a cell crossing itself may persist, seen at every
-            look (``track_steps``), before the run stops on it; 0 (default): the first crossing
-            seen stops the run. The crossed stretches are recorded (``record.Crossings``).
-            Until its first crossing a run is the same trajectory whatever its grace, so a
-            spec with a grace continues a stored run of the same spec without one
-            (``base_identity``).
-        while_crossed: the scene's crossing policy while a crossing lasts ("" : the scene's
-            own). ``"allow"`` steps without the collapse pass, which, acting on a crossed cell,
-            keeps the fold (docs/model.md); the run looks for the crossing at every look and
-            returns to the scene's policy at the first look without one.
+
+    A run that stops on a numerical instability (a cell crossing itself that the scene's
+    crossing policy did not undo) stops there and is stored as stopped (``store``).
     """
 
     name: str
@@ -114,8 +113,6 @@ class RunSpec:
     track_steps: int = 100
     profile_dr: float = 0.2
     undo_window: float = 0.1
-    crossing_grace: float = 0.0
-    while_crossed: str = ""
 
     def __post_init__(self):
         for key in ("snapshot_steps", "profile_steps"):
@@ -135,13 +132,6 @@ class RunSpec:
                 "the MSD at other steps than a run straight through")
         if not self.profile_dr > 0 or not self.undo_window > 0:
             raise ValueError("profile_dr and undo_window must be > 0")
-        if not (math.isfinite(self.crossing_grace) and self.crossing_grace >= 0):
-            raise ValueError(f"{self.name}: crossing_grace must be a finite time >= 0, got "
-                             f"{self.crossing_grace}")
-        if self.while_crossed and (self.while_crossed not in ("allow", "collapse", "raise")
-                                   or not self.crossing_grace):
-            raise ValueError(f"{self.name}: while_crossed must be '', 'allow', 'collapse' or "
-                             f"'raise', and needs a crossing_grace; got {self.while_crossed!r}")
 
     @property
     def scene_obj(self) -> Scene:
@@ -195,14 +185,10 @@ class RunSpec:
                 + (0.0 if start else BUILD_S_PER_CELL * self.cells))
 
     def to_dict(self) -> dict:
-        """The spec as JSON-able values; ``crossing_grace`` and ``while_crossed`` only when
-        set, so specs written before they existed keep their digests and identities."""
+        """The spec as JSON-able values."""
         d = dataclasses.asdict(self)
         for key in ("snapshot_steps", "profile_steps"):
             d[key] = list(d[key])
-        for key in ("crossing_grace", "while_crossed"):
-            if not d[key]:
-                d.pop(key)
         return d
 
     def to_json(self) -> str:
@@ -221,19 +207,16 @@ class RunSpec:
         d.pop("t_end")
         return hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()
 
-    @property
-    def base_identity(self) -> str:
-        """The identity of this spec without its crossing grace: the stored runs whose
-        trajectory this one continues (a run without a grace stops at its first crossing,
-        the point up to which both are the same)."""
-        return dataclasses.replace(self, crossing_grace=0.0, while_crossed="").identity
-
     def with_t_end(self, t_end: float) -> "RunSpec":
         return dataclasses.replace(self, t_end=float(t_end))
 
     @classmethod
     def from_dict(cls, d: dict) -> "RunSpec":
+        """The spec of ``to_dict``; the fields of older versions (``LEGACY_FIELDS``) are
+        ignored, so a stored run of an older spec still reads (its ``identity`` attribute,
+        not this spec's, is the one it was run under)."""
         known = {f.name for f in dataclasses.fields(cls)}
+        d = {k: v for k, v in d.items() if k not in LEGACY_FIELDS}
         unknown = sorted(set(d) - known)
         if unknown:
             raise ValueError(f"unknown RunSpec fields {unknown}")
@@ -266,12 +249,10 @@ class RunSet:
 
 
 def make_run(label, seed, *, nx, ny, p0, zeta, t_end, dt=0.01, per_decade=12,
-             snapshot_times=(), profile_times=(), name=None, crossing_grace=0.0,
-             while_crossed="", **scene_fields) -> RunSpec:
-    """A ``RunSpec`` from physical parameters; records log-spaced from t = 0.1. Runs collapse
-    folds at any length (``Scene(crossings="collapse")``): under the default policy the paper's
-    scene at 64x64 stopped on a fold before t = 1000 in 12 of 13 runs."""
-    scene_fields.setdefault("crossings", "collapse")
+             snapshot_times=(), profile_times=(), name=None, **scene_fields) -> RunSpec:
+    """A ``RunSpec`` from physical parameters; records log-spaced from t = 0.1. The scene has
+    ``Scene``'s defaults but for the fields given, so the scene's own crossing policy (the
+    crossing repair) unless ``crossings`` is given."""
     scene = Scene(nx=nx, ny=ny, p0=p0, zeta=zeta, seed=seed, dt=dt, **scene_fields)
     track = max(1, scene.steps_in(1.0)) if dt <= 1.0 else 1
     return RunSpec(name=name or f"{label}_s{seed}", label=str(label), scene=scene.to_dict(),
@@ -279,8 +260,32 @@ def make_run(label, seed, *, nx, ny, p0, zeta, t_end, dt=0.01, per_decade=12,
                    record_first=max(1, scene.steps_in(0.1)) if dt <= 0.1 else 1,
                    snapshot_steps=tuple(scene.steps_in(t) for t in snapshot_times),
                    profile_steps=tuple(scene.steps_in(t) for t in profile_times),
-                   track_steps=track, crossing_grace=float(crossing_grace),
-                   while_crossed=str(while_crossed))
+                   track_steps=track)
+
+
+def differences(stored: dict, spec: RunSpec) -> list:
+    """What a stored run's spec (its JSON as a dict) has that ``spec`` has not, but the end
+    time: ``["scene.crossings: 'collapse' -> 'repair'", "crossing_grace: 20 -> none"]``."""
+    out = []
+
+    def show(value):
+        return "none" if value is _NONE else repr(value)
+
+    def walk(a, b, where):
+        for key in sorted(set(a) | set(b)):
+            if not where and key == "t_end":
+                continue
+            x, y = a.get(key, _NONE), b.get(key, _NONE)
+            if isinstance(x, dict) and isinstance(y, dict):
+                walk(x, y, f"{where}{key}.")
+            elif x != y:
+                out.append(f"{where}{key}: {show(x)} -> {show(y)}")
+
+    walk(stored, json.loads(spec.to_json()), "")
+    return out
+
+
+_NONE = object()
 
 
 def parse_sets(text: str) -> list:
@@ -306,7 +311,6 @@ class Part:
 
     ``points``: (label, p0, zeta) for every parameter point; ``None`` for the dynamics and
     snapshot parts, which take the Fig. 2 sets (or ``--sets``; snapshots the first set only).
-    ``crossing_grace``, ``while_crossed``: those of its runs (``RunSpec``).
     """
 
     name: str
@@ -318,8 +322,6 @@ class Part:
     profile_times: tuple = ()
     per_decade: int = 12
     figures: str = ""
-    crossing_grace: float = 0.0
-    while_crossed: str = ""
 
 
 def _grid(p0s, zetas):
@@ -341,15 +343,6 @@ def _setc(p0s, zeta=-0.1):
 
 _PROFILE_POINT = (("P", 3.2, -0.18),)
 
-#: How long every part of the paper preset tolerates a cell crossing itself
-#: (``RunSpec.crossing_grace``), stepping under ``crossings="allow"`` meanwhile
-#: (``while_crossed``): set A's folds, which no rule undoes, heal by themselves within 1-8
-#: time units that way, but not under the collapse pass (docs/model.md). 20 was fixed before
-#: any run continued under it (dynamics and profiles first; setc, zetac, snapshots later, one
-#: rule for the preset).
-PAPER_GRACE = 20.0
-_GRACE = dict(crossing_grace=PAPER_GRACE, while_crossed="allow")
-
 PRESETS = {
     # the paper's sizes, run counts and times; resumable, each part alone with --only
     "paper": dict(
@@ -359,13 +352,13 @@ PRESETS = {
              "(3 runs a point, t = 3e3), 32x32 Fig. 2 (3 sets x 10 runs, t = 4e4)",
         parts=dict(
             profiles=Part("profiles", 64, 20, 1000.0, _PROFILE_POINT, profile_times=(1000.0,),
-                          per_decade=6, figures="Figs. 4, 5b", **_GRACE),
+                          per_decade=6, figures="Figs. 4, 5b"),
             snapshots=Part("snapshots", 32, 1, 1.0e4, None, snapshot_times=(1.0e3, 1.0e4),
-                           figures="Figs. 1b, 1c, 3", **_GRACE),
-            setc=Part("setc", 32, 3, 1.0e4, _setc(SETC_P0), figures="set-C scan", **_GRACE),
+                           figures="Figs. 1b, 1c, 3"),
+            setc=Part("setc", 32, 3, 1.0e4, _setc(SETC_P0), figures="set-C scan"),
             zetac=Part("zetac", 32, 3, 3000.0, _grid(ZETAC_P0, ZETAC_ZETA), per_decade=6,
-                       figures="phase diagram, zeta_c(p0)", **_GRACE),
-            dynamics=Part("dynamics", 32, 10, 4.0e4, None, figures="Figs. 1c, 2", **_GRACE),
+                       figures="phase diagram, zeta_c(p0)"),
+            dynamics=Part("dynamics", 32, 10, 4.0e4, None, figures="Figs. 1c, 2"),
         )),
     # minutes on two cores: the same parts, smaller and shorter
     "quick": dict(
@@ -417,16 +410,12 @@ def part_set(preset: str, part: str, sets=FIG2_SETS, t_end: float | None = None)
             runs.append(make_run(label, seed, nx=p.size, ny=p.size, p0=p0, zeta=zeta,
                                  t_end=t_end, per_decade=p.per_decade,
                                  snapshot_times=p.snapshot_times,
-                                 profile_times=p.profile_times,
-                                 crossing_grace=p.crossing_grace,
-                                 while_crossed=p.while_crossed))
+                                 profile_times=p.profile_times))
     point_text = ", ".join(f"{lab}: p0={a:g}, zeta={b:g}" for lab, a, b in points[:6])
     if len(points) > 6:
         point_text += f", ... ({len(points)} points)"
     desc = (f"{p.figures} ({part}): {len(points)} parameter point(s) ({point_text}) x "
-            f"{p.seeds} seed(s), {p.size}x{p.size} cells, t = 0..{t_end:g}"
-            + (f", crossings tolerated for {p.crossing_grace:g}" if p.crossing_grace else "")
-            + (f" (stepping under '{p.while_crossed}' meanwhile)" if p.while_crossed else ""))
+            f"{p.seeds} seed(s), {p.size}x{p.size} cells, t = 0..{t_end:g}")
     meta = dict(preset=preset, part=part, points=[list(x) for x in points], size=p.size,
                 seeds=p.seeds, t_end=t_end, figures=p.figures,
                 snapshot_times=list(p.snapshot_times), profile_times=list(p.profile_times))

@@ -63,9 +63,8 @@ def sim_from_bytes(data: bytes):
 
 
 def encode(*, spec, sim, msd, rows=(), snaps=None, profs=None, start_step=0, wall_s=0.0,
-           cpu_s=0.0, crossings=None) -> bytes:
-    """The run state as the bytes of one ``.npz`` file (see the module docstring);
-    ``crossings``: ``record.Crossings.to_meta()`` (states written without read as none)."""
+           cpu_s=0.0) -> bytes:
+    """The run state as the bytes of one ``.npz`` file (see the module docstring)."""
     from .. import __version__
 
     arrays = {"sim": np.frombuffer(sim_bytes(sim), dtype=np.uint8)}
@@ -81,8 +80,6 @@ def encode(*, spec, sim, msd, rows=(), snaps=None, profs=None, start_step=0, wal
                 digest=spec.digest, steps=int(sim.steps), start_step=int(start_step),
                 n_rows=len(rows), wall_s=float(wall_s), cpu_s=float(cpu_s),
                 vertex_env_version=__version__)
-    if crossings is not None:
-        meta["crossings"] = crossings
     arrays["meta"] = _json_bytes(meta)
     arrays["checksum"] = np.frombuffer(array_digest(arrays).encode(), dtype=np.uint8)
     buf = _bytes_io.BytesIO()

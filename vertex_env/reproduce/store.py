@@ -9,9 +9,9 @@ also stored in the root attribute ``README``)::
                               (JSON), label, seed, p0, zeta, nx, ny, t_end, extended_from (JSON
                               list of earlier end times), undo_window, status ("complete" |
                               "failed"), error, complete (bool, written last), wall_s, cpu_s,
-                              steps, steps_per_s, resumed_from, host; with a crossing
-                              grace also crossing_grace, crossed_stretches (JSON list of
-                              [start, length]) and crossed_time (their total)
+                              steps (how far it got; a run stopped on an instability stops
+                              short of t_end, with status "failed" and the reason in
+                              error), steps_per_s, resumed_from, host
     /runs/<name>/records/     time series at log-spaced times (plus t = 0), one row per record
                               (``record.RECORDS``)
     /runs/<name>/snapshots/<step>/   the whole tissue at a few times (attrs time, box)
@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from .record import CHARGES, DERIVED, N_SIDES_MAX, PROFILE_FIELDS, RECORDS, SNAPSHOT_FIELDS
-from .spec import RunSet, RunSpec
+from .spec import RunSet, RunSpec, differences
 
 FORMAT = "vertex_env-reproduce"
 FORMAT_VERSION = 2
@@ -196,26 +196,20 @@ def plan(path, specs, states_dir=None) -> dict:
 
     "done": stored with the same identity, at or past its end time (or failed on the way).
     "extend": stored with the same identity, shorter; detail = the end-state path to continue
-    from. "new": not stored, stored as another run, or its end state is missing (detail says
-    which); the run is done from t = 0 (the same trajectory).
-
-    A spec with a crossing grace takes a stored run of its ``base_identity`` (the same spec
-    without the grace) as its own, since both are one trajectory up to the first crossing: such
-    a run that stopped on a crossing is extended from its stop; one that never crossed is
-    done or extended as usual.
+    from. "new": not stored, stored under another spec, or its end state is missing (detail
+    says which, and for another spec what differs: ``other_spec``); the run is done from
+    t = 0 and replaces the stored one when it is written.
     """
     have = stored(path)
     states_dir = Path(states_dir) if states_dir else states_dir_for(path)
     out = {}
     for spec in specs:
         a = have.get(spec.name)
-        base = a is not None and a.get("identity") == spec.base_identity != spec.identity
-        carried = base and stopped_on_crossing(a)  # the grace carries it on from its stop
         if a is None:
             out[spec.name] = ("new", "not stored")
-        elif a.get("identity") != spec.identity and not base:
-            out[spec.name] = ("new", "stored as another run (other spec)")
-        elif (a.get("status") == "failed" and not carried) or int(a["steps"]) >= spec.n_steps:
+        elif a.get("identity") != spec.identity:
+            out[spec.name] = ("new", other_spec(a, spec))
+        elif a.get("status") == "failed" or int(a["steps"]) >= spec.n_steps:
             out[spec.name] = ("done", f"stored to t = {float(a['t_end']):g}")
         else:
             state = end_state_path(states_dir, spec.name, int(a["steps"]))
@@ -227,17 +221,15 @@ def plan(path, specs, states_dir=None) -> dict:
     return out
 
 
-def crossed_stretches_of(attrs) -> list:
-    """The [start, length] stretches a stored run (its attributes) spent crossed within its
-    crossing grace; none for a run without one."""
-    return json.loads(attrs.get("crossed_stretches", "[]"))
-
-
-def stopped_on_crossing(attrs) -> bool:
-    """Whether a stored run (its attributes) stopped on a cell crossing itself."""
-    from ..parameters import CROSSING, STATUS_TEXT
-
-    return attrs.get("status") == "failed" and STATUS_TEXT[CROSSING] in str(attrs.get("error", ""))
+def other_spec(attrs, spec) -> str:
+    """Why a stored run (its attributes) is not ``spec``'s: what differs in its spec."""
+    try:
+        changed = differences(json.loads(attrs["spec"]), spec)
+    except (KeyError, TypeError, ValueError):
+        changed = []
+    shown = "; ".join(changed[:4]) + ("; ..." if len(changed) > 4 else "")
+    return ("stored under another spec" + (f" ({shown})" if shown else "")
+            + ": redone from t = 0, replacing it")
 
 
 def _derive(records: dict) -> dict:
@@ -331,8 +323,7 @@ def write_run(path, run_set: RunSet, result: dict, states_dir=None) -> None:
         old = runs.get(spec.name)
         extending = result["start_step"] > 0
         if extending:
-            if old is None or old.attrs.get("identity") not in (spec.identity,
-                                                                 spec.base_identity) \
+            if old is None or old.attrs.get("identity") != spec.identity \
                     or int(old.attrs["steps"]) != result["start_step"]:
                 raise StoreError(f"{path}: {spec.name} continues a run stored to step "
                                  f"{result['start_step']}, which the file does not hold")
@@ -349,11 +340,6 @@ def write_run(path, run_set: RunSet, result: dict, states_dir=None) -> None:
             cpu_s=float(result["cpu_s"]) + float(before.get("cpu_s", 0.0)),
             steps=int(result["steps"]), steps_per_s=float(result["steps_per_s"]),
             resumed_from=int(result["resumed_from"]), host=str(result.get("host", "")))
-        crossed = result.get("crossings") or {"since": None, "stretches": []}
-        if spec.crossing_grace:
-            attrs.update(crossing_grace=float(spec.crossing_grace),
-                         crossed_stretches=json.dumps(crossed["stretches"]),
-                         crossed_time=float(sum(b for _, b in crossed["stretches"])))
         if extending:
             pending = f.require_group("pending")
             if spec.name in pending:
@@ -433,12 +419,11 @@ def file_meta(path) -> dict:
         meta["n_runs"] = len(runs)
         # finished, but stopped before their end time (a crossing the T1 rule did not undo)
         meta["n_stopped"] = sum(str(g.attrs.get("status", "")) == "failed" for g in runs)
-        # went on past a crossing within their grace (RunSpec.crossing_grace)
-        spans = [crossed_stretches_of(g.attrs) for g in runs]
-        meta["n_crossed"] = sum(bool(x) for x in spans)
-        meta["crossed_time"] = float(sum(b for x in spans for _, b in x))
-        graces = {float(g.attrs["crossing_grace"]) for g in runs if "crossing_grace" in g.attrs}
-        meta["crossing_grace"] = max(graces) if graces else 0.0
+        # {policy: runs}: the scene's crossing policy each run ran under
+        meta["crossings"] = {}
+        for g in runs:
+            policy = str(json.loads(g.attrs.get("scene", "{}")).get("crossings", "?"))
+            meta["crossings"][policy] = meta["crossings"].get(policy, 0) + 1
         ends = [float(g.attrs["t_end"]) for g in runs]
         meta["t_end_stored"] = (min(ends), max(ends)) if ends else (np.nan, np.nan)
     return meta
