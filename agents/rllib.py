@@ -31,7 +31,7 @@ def _single(env_id, env_config):
     import gymnasium as gym
     import numpy as np
 
-    import vertex_env  # noqa: F401  (registers the ids in the env runner's process)
+    import vertex_env.envs  # noqa: F401  (registers the ids in the env runner's process)
 
     class FlatAction(gym.ActionWrapper):
         """The regions' (rows, cols) action as one vector (RLlib's distributions are 1-D)."""

@@ -44,11 +44,12 @@ class Scene:
         crossings: what happens to cells that are no longer simple polygons. Under every
             policy the T1 rule collapses a junction shorter than ``l0`` that has turned inside
             out (it shrank through zero, or folded over a neighbour, within one step).
-            ``"repair"`` (default): every step also gives a T1 at once to a junction longer
-            than ``l0`` (up to ``10 l0``) that has turned inside out, resolved at ``1.5 l0``
+            ``"repair"`` (default): every step also gives the T1 the rule missed to a
+            junction longer than ``l0`` (up to ``30 l0``) that has turned inside out and is
+            the shortest at its folded end: merged at once, held, and resolved at ``1.5 l0``
             so it is not merged again at once (``t1.repair_inversions``); logged and counted
-            (``Simulation.repair_events``), about 1 in 7,000 T1s in the paper's scene at
-            32x32. Then it checks like ``"raise"``. ``"raise"`` (the paper's rule and nothing
+            (``Simulation.repair_events``; docs/guarantees.md has the measured rates). Then
+            it checks like ``"raise"``. ``"raise"`` (the paper's rule and nothing
             more): at the end of every compiled call (each ``run``/``step``, and every
             ``Simulation.chunk_steps`` steps) a crossing stops the run with
             ``NumericalInstabilityError`` naming the cells; set A at 32x32 stopped so in 4 of
