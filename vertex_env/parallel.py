@@ -150,7 +150,7 @@ def gather_forces(vertex_he, he_prev, fans, half_force, force):
 
 
 @parallel_kernel
-def scan_lists(alive, lengths, prev_length, l0, lists, counts, chunks, tissue):
+def scan_lists(alive, lengths, prev_length, l0, lists, counts, chunks, tissue, edge):
     """``t1.scan_candidates`` on each chunk: chunk k's candidates (local indices, sorted) in
     ``lists[lo:hi]``, their number in ``counts[k]``. Each thread scans the junctions whose
     lengths it has just computed: read from the other core, they cost more than the scan."""
@@ -158,14 +158,14 @@ def scan_lists(alive, lengths, prev_length, l0, lists, counts, chunks, tissue):
     for k in prange(chunks):
         lo, hi = chunk_bounds(n, k, chunks)
         counts[k] = scan_candidates(alive[lo:hi], lengths[lo:hi], prev_length[lo:hi], l0,
-                                    lists[lo:hi], tissue, lo)
+                                    lists[lo:hi], tissue, edge, lo)
 
 
 @kernel
-def scan_chunks(alive, lengths, prev_length, l0, lists, counts, cand, chunks, tissue):
+def scan_chunks(alive, lengths, prev_length, l0, lists, counts, cand, chunks, tissue, edge):
     """The T1 candidates of all junctions, sorted as ``t1.scan_candidates`` sorts them: the
     chunks' sorted lists merged in chunk order by the same stable insertion (ties by index)."""
-    scan_lists(alive, lengths, prev_length, l0, lists, counts, chunks, tissue)
+    scan_lists(alive, lengths, prev_length, l0, lists, counts, chunks, tissue, edge)
     n_all = alive.shape[0]
     total = 0
     for k in range(chunks):
@@ -239,7 +239,7 @@ def t1_apply(tissue, geom, work, params, flags, pos, chunks):
     work.calls[CALL_T1_SCAN] += 1
     n = scan_chunks(tissue.junction_alive, geom.length, tissue.prev_length, params[L0],
                     work.chunk_candidates, work.chunk_counts, work.candidates,
-                    n_chunks(tissue.junction_alive.shape[0], chunks), tissue)
+                    n_chunks(tissue.junction_alive.shape[0], chunks), tissue, geom.edge)
     if n > 0 or params[CROSSINGS] == COLLAPSE:
         changes += t1.merge_candidates(tissue, geom, work, params, flags, n)
     return changes

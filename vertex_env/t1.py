@@ -43,7 +43,6 @@ from .mesh.halfedge import (
     COUNTER_STEP,
     EVENT_REPAIR,
     ccw_next,
-    edge_vector,
 )
 from .mesh.topology import merge, resolve
 from .parameters import COLLAPSE, CROSSINGS, DT, HOLD, L0, L_NEW, MAX_EDGE, REPAIR
@@ -78,45 +77,40 @@ def candidate_ok(tissue, geom, touched, step, j):
 
 
 @kernel
-def fan_reversed(tissue, v):
+def fan_reversed(vertex_he, he_prev, edge, v):
     """True if the edges leaving ``v`` turn round it clockwise in the order the topology says
     is counter-clockwise: their counter-clockwise gaps add up to more than one turn. That
-    happens only when a junction at ``v`` has passed through zero length within one step."""
-    h0 = tissue.vertex_he[v]
-    ax, ay = edge_vector(tissue, h0)
-    a0x = ax
-    a0y = ay
+    happens only when a junction at ``v`` has passed through zero length, or folded over its
+    neighbour, within one step. Reads the fresh edge vectors (``out_vector``)."""
+    ha = vertex_he[v]
+    ax, ay = out_vector(edge, ha)
     total = 0.0
-    h = h0
+    h = ha
     while True:
-        h = ccw_next(tissue, h)
-        if h == h0:
-            bx = a0x
-            by = a0y
-        else:
-            bx, by = edge_vector(tissue, h)
+        h = he_prev[h] ^ 1
+        bx, by = out_vector(edge, h)
         gap = np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
         if gap < 0.0:
             gap += 2.0 * np.pi
         total += gap
         ax = bx
         ay = by
-        if h == h0:
+        if h == ha:
             break
     return total > 3.0 * np.pi
 
 
 @kernel
-def junction_inverted(tissue, j):
+def junction_inverted(tissue, edge, j):
     """Junction ``j`` has turned inside out at one of its ends: it shrank through zero within
     one step, or (short as it is) folded over a neighbouring junction. Either way its cells
     now cross, and its length alone (which may grow again) hides that it collapsed."""
-    return fan_reversed(tissue, tissue.he_origin[2 * j]) or \
-        fan_reversed(tissue, tissue.he_origin[2 * j + 1])
+    return vertex_folded(tissue.vertex_he, tissue.he_prev, edge, tissue.he_origin[2 * j]) or \
+        vertex_folded(tissue.vertex_he, tissue.he_prev, edge, tissue.he_origin[2 * j + 1])
 
 
 @kernel
-def scan_candidates(alive, lengths, prev_length, l0, cand, tissue, offset):
+def scan_candidates(alive, lengths, prev_length, l0, cand, tissue, edge, offset):
     """Live junctions shorter than l0 and shrinking, into ``cand`` sorted by length (ties by
     index: deterministic); every live junction remembers its length. Shrinking means shorter
     than at the previous step, or inverted (shrunk through zero within the step: the length
@@ -128,7 +122,7 @@ def scan_candidates(alive, lengths, prev_length, l0, cand, tissue, offset):
         if alive[j] == 0:
             continue
         length = lengths[j]
-        if length < l0 and (length < prev_length[j] or junction_inverted(tissue, offset + j)):
+        if length < l0 and (length < prev_length[j] or junction_inverted(tissue, edge, offset + j)):
             insert_by_length(cand, n, j, lengths)
             n += 1
         prev_length[j] = length
@@ -174,17 +168,7 @@ def add_folded_vertices(tissue, geom, cand, n):
         hc = ccw_next(tissue, hb)
         if ccw_next(tissue, hc) != ha:
             continue  # four-fold (held: it resolves by itself)
-        ax, ay = out_vector(edge, ha)
-        bx, by = out_vector(edge, hb)
-        cx, cy = out_vector(edge, hc)
-        left = 0
-        if ax * by - ay * bx > 0.0:
-            left += 1
-        if bx * cy - by * cx > 0.0:
-            left += 1
-        if cx * ay - cy * ax > 0.0:
-            left += 1
-        if left >= 2:
+        if not three_fold_folded(edge, ha, hb, hc):
             continue
         j = ha >> 1
         if geom.length[hb >> 1] < geom.length[j]:
@@ -279,40 +263,34 @@ def start_hold(tissue, v, hold_time):
 
 
 @kernel
+def three_fold_folded(edge, ha, hb, hc):
+    """The fan ``ha, hb, hc`` (counter-clockwise by the topology) of a three-fold vertex has
+    turned round: a proper fan has at most one reflex gap, so at least two left turns; a
+    reversed one, whose gaps add up to two turns, at most one."""
+    ax, ay = out_vector(edge, ha)
+    bx, by = out_vector(edge, hb)
+    cx, cy = out_vector(edge, hc)
+    left = 0
+    if ax * by - ay * bx > 0.0:
+        left += 1
+    if bx * cy - by * cx > 0.0:
+        left += 1
+    if cx * ay - cy * ax > 0.0:
+        left += 1
+    return left < 2
+
+
+@kernel
 def vertex_folded(vertex_he, he_prev, edge, v):
-    """``fan_reversed`` from the fresh edge vectors, reading only the arrays it needs (a kernel
-    called per junction that takes the tissue tuple pays a reference count per array per call).
-    A three-fold vertex: a proper fan has at most one reflex gap, so at least two left turns; a
-    reversed one, whose gaps add up to two turns, at most one. Other degrees: the gaps added."""
+    """``fan_reversed``, with the cheap test for a three-fold vertex (``three_fold_folded``).
+    Reads only the arrays it needs: a kernel called per junction that takes the tissue tuple
+    pays a reference count per array per call."""
     ha = vertex_he[v]
     hb = he_prev[ha] ^ 1
     hc = he_prev[hb] ^ 1
-    ax, ay = out_vector(edge, ha)
-    bx, by = out_vector(edge, hb)
     if he_prev[hc] ^ 1 == ha:
-        cx, cy = out_vector(edge, hc)
-        left = 0
-        if ax * by - ay * bx > 0.0:
-            left += 1
-        if bx * cy - by * cx > 0.0:
-            left += 1
-        if cx * ay - cy * ax > 0.0:
-            left += 1
-        return left < 2
-    total = 0.0
-    h = ha
-    while True:
-        h = he_prev[h] ^ 1
-        bx, by = out_vector(edge, h)
-        gap = np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
-        if gap < 0.0:
-            gap += 2.0 * np.pi
-        total += gap
-        ax = bx
-        ay = by
-        if h == ha:
-            break
-    return total > 3.0 * np.pi
+        return three_fold_folded(edge, ha, hb, hc)
+    return fan_reversed(vertex_he, he_prev, edge, v)
 
 
 @kernel
@@ -379,6 +357,8 @@ def repair_inversions(tissue, geom, work, params, flags, pos):
         tissue.hold_he[v] = -2 - tissue.hold_he[v]  # marks a repair's hold (resolve_due)
         after_merge(tissue, params, flags, j)
         touched[v] = step
+        # the candidate scan that follows reads (and remembers) the lengths at the new vertex
+        refresh_around_vertex(tissue, pos, geom, v, params[MAX_EDGE])
         changes += 1
     return changes
 
@@ -405,7 +385,7 @@ def apply(tissue, geom, work, params, flags, pos):
         changes += repaired
     work.calls[CALL_T1_SCAN] += 1
     n = scan_candidates(tissue.junction_alive, geom.length, tissue.prev_length, params[L0],
-                        work.candidates, tissue, 0)
+                        work.candidates, tissue, geom.edge, 0)
     if n > 0 or params[CROSSINGS] == COLLAPSE:
         changes += merge_candidates(tissue, geom, work, params, flags, n)
     return changes
