@@ -158,14 +158,20 @@ def main(argv=None):
         seeds = [s for s in seeds if lo <= s <= hi]
     path = out / f"{args.job}.jsonl"
     todo = [(p, s) for s in seeds for p in spec["policies"] if (p, s) not in done_runs(path)]
-    with ProcessPoolExecutor(args.workers) as pool:
-        futures = [pool.submit(one_run, args.job, p, s, str(out)) for p, s in todo]
-        for f in futures:
-            row = f.result()
-            with path.open("a") as fh:
-                fh.write(json.dumps(row) + "\n")
-            print(json.dumps({k: row[k] for k in ("policy", "seed", "reached", "reason",
-                                                  "repairs", "cpu_s")}), flush=True)
+    if args.workers > 1:
+        pool = ProcessPoolExecutor(args.workers)
+        results = (f.result() for f in [pool.submit(one_run, args.job, p, s, str(out))
+                                        for p, s in todo])
+    else:  # in this process (no pickling: the script also runs as a loaded module)
+        pool = None
+        results = (one_run(args.job, p, s, str(out)) for p, s in todo)
+    for row in results:
+        with path.open("a") as fh:
+            fh.write(json.dumps(row) + "\n")
+        print(json.dumps({k: row[k] for k in ("policy", "seed", "reached", "reason",
+                                              "repairs", "cpu_s")}), flush=True)
+    if pool is not None:
+        pool.shutdown()
 
 
 if __name__ == "__main__":

@@ -46,13 +46,16 @@ def one_run(nx, k_p, p0, zeta, seed):
 
 
 def level_runs(pool, path, done, nx, k_p, p0, zeta):
-    """Seeds of one level in pairs, until two have failed; returns how many passed of 10."""
+    """Seeds of one level in pairs, until two have failed; returns (passed, ran)."""
     rows = [d for d in done if (d["nx"], d["k_p"], d["p0"], d["zeta"]) == (nx, k_p, p0, zeta)]
     seen = {d["seed"] for d in rows}
-    for chunk in ([s for s in SEEDS if s not in seen][i:i + 2] for i in range(0, 10, 2)):
+    for chunk in ([s for s in SEEDS if s not in seen][i:i + 2] for i in range(0, len(SEEDS), 2)):
         if sum(not d["ok"] for d in rows) >= 2 or not chunk:
             break
-        for row in pool.map(one_run, *zip(*[(nx, k_p, p0, zeta, s) for s in chunk])):
+        jobs = [(nx, k_p, p0, zeta, s) for s in chunk]
+        rows_new = pool.map(one_run, *zip(*jobs)) if pool is not None else \
+            [one_run(*job) for job in jobs]
+        for row in rows_new:
             rows.append(row)
             with path.open("a") as fh:
                 fh.write(json.dumps(row) + "\n")
@@ -65,7 +68,8 @@ def measure(out, workers):
     path.parent.mkdir(parents=True, exist_ok=True)
     done = [json.loads(x) for x in path.read_text().splitlines()] if path.exists() else []
     table = []
-    with ProcessPoolExecutor(workers) as pool:
+    pool = ProcessPoolExecutor(workers) if workers > 1 else None  # 1: in this process
+    try:
         for nx, kps in ((16, K_P), (32, K_P[-1:])):
             for k_p in kps:
                 for p0 in P0:
@@ -75,12 +79,15 @@ def measure(out, workers):
                         passed, ran = level_runs(pool, path, done, nx, k_p, p0, zeta)
                         print(f"nx {nx} k_p {k_p} p0 {p0} zeta {zeta:.4f}: {passed}/{ran}",
                               flush=True)
-                        if passed >= 9:
+                        if passed >= len(SEEDS) - 1:  # 9 of 10
                             best = zeta
                         else:
                             break
                     table.append(dict(nx=nx, k_p=k_p, p0=p0, estimate=round(estimate(k_p, p0), 6),
                                       zeta_max=best))
+    finally:
+        if pool is not None:
+            pool.shutdown()
     with (Path(out) / "limits.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(table[0]))
         w.writeheader()
