@@ -22,7 +22,8 @@ from .stepper import advance
 
 @parallel_kernel
 def advance_batch(tissues, geoms, works, params, flags, active, nsteps, t_end, out):
-    """Advance every active replica; ``out[b] = (status, steps committed)``."""
+    """Advance every active replica ``b`` up to ``nsteps[b]`` steps; ``out[b] = (status, steps
+    committed)``."""
     n = np.int64(len(tissues))
     for b in prange(n):
         if active[b] == 0:
@@ -30,7 +31,7 @@ def advance_batch(tissues, geoms, works, params, flags, active, nsteps, t_end, o
             out[b, 1] = 0
             continue
         # threads go to the replicas: each runs the serial passes (the same bits as threaded)
-        status, done = advance(tissues[b], geoms[b], works[b], params[b], flags, np.int64(nsteps),
+        status, done = advance(tissues[b], geoms[b], works[b], params[b], flags, nsteps[b],
                                t_end, None)
         out[b, 0] = status
         out[b, 1] = done
@@ -86,10 +87,13 @@ class SimulationBatch:
         status = np.zeros(len(self), np.int64)
         chunk = Simulation.chunk_steps
         while left.max() > 0:
-            # replicas that stopped early (full T1 log) catch up in the next round
+            # replicas that stopped early (full T1 log) catch up in the next round, each
+            # with its own count (one count for all overshot the others: a start bank's
+            # 24x24 states ended 187-686 steps past their warm-up)
             self._active[:] = (left > 0).astype(np.int64)
             advance_batch(self._tissues, self._geoms, self._works, self._params, self._flags,
-                          self._active, int(min(chunk, left.max())), np.inf, self._out)
+                          self._active, np.minimum(left, chunk).astype(np.int64), np.inf,
+                          self._out)
             for b, sim in enumerate(self.simulations):
                 if not self._active[b]:
                     continue

@@ -31,3 +31,26 @@ def test_failing_replica_is_isolated():
     # cross (the failing call went through such states), the error says so
     assert "cross themselves" in str(batch.errors[1]) or not len(crossing_cells(bad.geometry()))
     assert list(batch.active) == [True, False]
+
+
+def test_replicas_whose_t1_log_fills_at_different_steps_each_take_their_own_count(monkeypatch):
+    """A replica whose T1 log fills stops early and catches up in the next round; the others
+    must not be stepped past their count meanwhile (they were: a start bank's 24x24 states
+    ended 187-686 steps past their warm-up)."""
+    from vertex_env import Scene, Simulation
+    from vertex_env.batch import SimulationBatch
+
+    busy = Scene(nx=8, ny=8, p0=3.2, zeta=-0.3, dt=0.05)  # about 1,000 T1s in 30,000 steps
+    calm = busy.replace(zeta=-0.05)  # few: its log never fills
+    monkeypatch.setattr(Simulation, "chunk_steps", 10**6)  # one call: the logs fill in it
+    n = 30000
+    scenes = [busy, busy.replace(seed=1), calm]
+    batch = SimulationBatch([Simulation(s) for s in scenes])
+    batch.step(n)
+    assert not batch.errors
+    for scene, sim in zip(scenes, batch.simulations):
+        alone = Simulation(scene).step(n)
+        assert sim.steps == n
+        assert sim.t1_count == alone.t1_count
+        np.testing.assert_array_equal(sim.vertices, alone.vertices)
+    assert min(s.t1_count for s in batch.simulations[:2]) > 700  # their logs (1,280) filled
