@@ -90,3 +90,40 @@ def test_bank_replaces_a_state_whose_warm_up_fails(monkeypatch):
     got = [s.scene.seed for s in sims]
     assert got[0] == seeds[0] and got[2] == seeds[2] and got[1] != seeds[1]
     assert len(calls) == 2 and all(s.t == pytest.approx(0.5) for s in sims)
+
+
+def _default_banks():
+    """(id, scene, warm-up, size, bank seed) of every distinct default bank of the registry."""
+    import importlib
+
+    from vertex_env.envs.config import build_scene
+    from vertex_env.registry import ENV_IDS
+
+    seen, out = set(), []
+    for env_id, (entry, kwargs, *_rest) in ENV_IDS.items():
+        module, name = entry.split(":")
+        cfg = getattr(importlib.import_module(module), name).default_config()
+        cfg.update(kwargs)
+        scene = build_scene(cfg)
+        key = (scene, cfg["warmup"], cfg["bank_size"], cfg["bank_seed"])
+        if key not in seen:
+            seen.add(key)
+            out.append((env_id, *key))
+    return out
+
+
+@pytest.mark.parametrize("bank", _default_banks(), ids=lambda b: b[0])
+def test_every_default_bank_warms_up_without_a_replacement(bank):
+    """With the crossing repair every warm-up of every registered id's default start bank
+    succeeds: no start state is replaced, so no bank selects its states (under 'raise', 9 of
+    the 64 warm-ups of the 24x24 bank failed and were replaced)."""
+    import warnings
+
+    from vertex_env.envs.bank import make_states
+
+    _, scene, warmup, size, bank_seed = bank
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # a replacement is reported so
+        sims = make_states(scene, warmup, size, bank_seed)
+    assert [s.scene.seed for s in sims] == [int(x) for x in state_seeds(bank_seed, size)]
+    assert all(s.t == pytest.approx(warmup) for s in sims)
