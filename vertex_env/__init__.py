@@ -16,11 +16,12 @@ _configure_numba_cache()
 
 from .io import CheckpointError  # noqa: E402
 from .mesh import InvalidTilingError, TopologyError  # noqa: E402
-from .scene import Scene, SceneError  # noqa: E402
+from .scene import ExtensileWarning, Scene, SceneError, extensile_limit  # noqa: E402
 from .simulation import Energy, KernelState, NumericalInstabilityError, Simulation  # noqa: E402
 
 __version__ = "0.1.0"
-__all__ = ["Scene", "SceneError", "Simulation", "Energy", "KernelState",
+__all__ = ["Scene", "SceneError", "ExtensileWarning", "extensile_limit", "Simulation", "Energy",
+           "KernelState",
            "NumericalInstabilityError", "InvalidTilingError", "TopologyError", "CheckpointError",
            "__version__"]
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,6 +19,35 @@ from .integrators import INTEGRATORS
 from .mesh.build import HEX_SIDE
 
 DTYPES = ("float64",)
+
+#: shape index of the regular hexagon
+P_HEX = math.sqrt(8.0 * math.sqrt(3.0))
+#: the measured extensile limit over the linear estimate 4 k_p (p_hex - p0), the smallest ratio
+#: over k_p in {0.02, 0.05, 0.1, 0.2} and p0 in {3.2, 3.6} (scripts/extensile_limit.py,
+#: docs/model.md "The extensile limit")
+EXTENSILE_FACTOR = 1.0
+
+
+def extensile_limit(k_p: float, p0: float) -> float:
+    """The largest uniform zeta > 0 at which the tissue stays in the model's valid regime:
+    EXTENSILE_FACTOR times the linear estimate 4 k_p (p_hex - p0). Above it the shape-tension
+    coupling reinforces itself (junctions along the director get a negative target tension,
+    and extending them elongates the cell further) and the tissue folds."""
+    return EXTENSILE_FACTOR * 4.0 * k_p * max(P_HEX - p0, 0.0)
+
+
+class ExtensileWarning(UserWarning):
+    """A scene or environment drives zeta beyond ``extensile_limit``."""
+
+
+def warn_if_extensile(zeta: float, k_p: float, p0: float, what: str, stacklevel: int = 3):
+    limit = extensile_limit(k_p, p0)
+    if zeta > limit:
+        warnings.warn(f"{what} = {zeta:g} is beyond the extensile limit {limit:.3g} of k_p = "
+                      f"{k_p:g}, p0 = {p0:g} (EXTENSILE_FACTOR x 4 k_p (p_hex - p0)): there the "
+                      "shape-tension coupling reinforces itself and the tissue folds within a "
+                      "few time units, outside the model's valid regime (docs/model.md, 'The "
+                      "extensile limit')", ExtensileWarning, stacklevel=stacklevel)
 
 
 class SceneError(ValueError):
@@ -140,6 +170,7 @@ class Scene:
                              "errors; see 'Precision' in the README")
         if self.dtype not in DTYPES:
             raise SceneError(f"dtype must be one of {DTYPES}, got {self.dtype!r}")
+        warn_if_extensile(self.zeta, self.k_p, self.p0, "zeta", stacklevel=4)
 
     # ------------------------------------------------------------------ derived
     @property

@@ -228,3 +228,15 @@ def test_render_marks_the_tissue(env_id):
     env.reset(seed=0)
     frame = env.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.std() > 10
+
+
+def test_a_zeta_range_beyond_the_extensile_limit_warns():
+    import warnings
+
+    from conftest import SMALL
+
+    with pytest.warns(vertex_env.ExtensileWarning, match="zeta_range's upper end"):
+        gym.make("vertex_env/Nematic-v1", zeta_range=(-0.36, 0.3), **SMALL).close()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", vertex_env.ExtensileWarning)
+        gym.make("vertex_env/Nematic-v1", **SMALL).close()  # the default range ends at 0

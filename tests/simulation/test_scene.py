@@ -63,3 +63,22 @@ def test_scene_round_trips_through_a_dict():
 def test_numpy_scalars_are_accepted():
     s = Scene(nx=np.int64(4), ny=np.int32(4), dt=np.float64(0.01))
     assert isinstance(s.nx, int) and s.dt == 0.01
+
+
+def test_a_scene_beyond_the_extensile_limit_warns_naming_the_bound():
+    import warnings
+
+    from vertex_env import ExtensileWarning, extensile_limit
+    from vertex_env.scene import EXTENSILE_FACTOR, P_HEX
+
+    limit = extensile_limit(0.02, 3.2)
+    assert limit == pytest.approx(EXTENSILE_FACTOR * 4 * 0.02 * (P_HEX - 3.2))
+    with pytest.warns(ExtensileWarning, match=f"extensile limit {limit:.3g}"):
+        Scene(zeta=0.3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ExtensileWarning)
+        Scene(zeta=-0.5)  # contractile: no bound of this kind
+        Scene(zeta=0.5 * limit)
+    assert extensile_limit(0.02, 3.9) == 0.0  # past p_hex any extensile zeta is beyond it
+    with pytest.warns(ExtensileWarning):
+        Scene(p0=3.9, zeta=0.01)

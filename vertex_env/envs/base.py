@@ -34,6 +34,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..scene import warn_if_extensile
 from . import measure as M
 from .config import (
     COMMON_RULES,
@@ -170,6 +171,8 @@ class VertexEnv(gym.Env):
             raise ConfigError(f"start_index = {cfg['start_index']} must be below bank_size = "
                               f"{cfg['bank_size']}")
         cls.task_check_config(cfg, scene)
+        warn_if_extensile(cfg["zeta_range"][1], scene.k_p, scene.p0, "zeta_range's upper end",
+                          stacklevel=5)
 
     @classmethod
     def build_dict_space(cls, cfg) -> spaces.Dict:
