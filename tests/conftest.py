@@ -10,6 +10,19 @@ sys.path.insert(0, os.path.dirname(__file__))
 import helpers  # noqa: E402
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _bank_dir(tmp_path_factory):
+    """Start banks made by the tests go to a fresh folder (the real cache is left alone)."""
+    folder = tmp_path_factory.mktemp("banks")
+    old = os.environ.get("VERTEX_ENV_BANK_DIR")
+    os.environ["VERTEX_ENV_BANK_DIR"] = str(folder)
+    yield folder
+    if old is None:
+        os.environ.pop("VERTEX_ENV_BANK_DIR", None)
+    else:
+        os.environ["VERTEX_ENV_BANK_DIR"] = old
+
+
 @pytest.fixture(scope="session")
 def _t1_tissue_with_holds():
     return helpers.active_tissue_after_t1s(8, 8, seed=0, min_t1=30, want_holds=True)

@@ -241,14 +241,21 @@ def merge_candidates(tissue, geom, work, params, flags, n):
         j = cand[m]
         if not candidate_ok(tissue, geom, touched, step, j):
             continue
-        drop_merged_sides(tissue, geom, j)
-        v = merge(tissue, j)
-        tissue.prev_length[j] = 0.0
-        start_hold(tissue, v, params[HOLD])
-        after_merge(tissue, params, flags, j)
-        touched[v] = step
+        touched[merge_and_hold(tissue, geom, params, flags, j)] = step
         changes += 1
     return changes
+
+
+@inline_kernel
+def merge_and_hold(tissue, geom, params, flags, j):
+    """Merge junction ``j`` into a four-fold vertex held for ``hold`` (a T1's first half, with
+    the enabled effects' hook); returns the vertex."""
+    drop_merged_sides(tissue, geom, j)
+    v = merge(tissue, j)
+    tissue.prev_length[j] = 0.0
+    start_hold(tissue, v, params[HOLD])
+    after_merge(tissue, params, flags, j)
+    return v
 
 
 @inline_kernel
@@ -347,15 +354,11 @@ def repair_inversions(tissue, geom, work, params, flags, pos):
         j = cand[m]
         if not candidate_ok(tissue, geom, touched, step, j):
             continue
-        drop_merged_sides(tissue, geom, j)
         row = tissue.counters[COUNTER_EVENTS]
-        v = merge(tissue, j)
+        v = merge_and_hold(tissue, geom, params, flags, j)
         if row < tissue.events.shape[0]:
             tissue.events[row, 1] = EVENT_REPAIR
-        tissue.prev_length[j] = 0.0
-        start_hold(tissue, v, params[HOLD])
         tissue.hold_he[v] = -2 - tissue.hold_he[v]  # marks a repair's hold (resolve_due)
-        after_merge(tissue, params, flags, j)
         touched[v] = step
         # the candidate scan that follows reads (and remembers) the lengths at the new vertex
         refresh_around_vertex(tissue, pos, geom, v, params[MAX_EDGE])

@@ -11,15 +11,6 @@ from agents import ConstantZeta, EnvSpec, FeedbackController, RandomZeta, compar
 SMALL = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5, max_episode_steps=4)
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _banks(tmp_path_factory):
-    """Banks of start states made here go to a fresh folder."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("VERTEX_ENV_BANK_DIR", str(tmp_path_factory.mktemp("banks")))
-    yield
-    mp.undo()
-
-
 def single(env_id="vertex_env/Nematic-v1", **kw):
     return gym.make(env_id, **{**SMALL, **kw})
 

@@ -14,15 +14,6 @@ from agents import evaluation as ev
 SMALL = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5, max_episode_steps=3)
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _banks(tmp_path_factory):
-    """Banks of start states made here go to a fresh folder."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("VERTEX_ENV_BANK_DIR", str(tmp_path_factory.mktemp("banks")))
-    yield
-    mp.undo()
-
-
 def test_mean_ci_is_the_student_t_interval():
     x = [1.0, 2.0, 4.0, 7.0]
     m, lo, hi = ev.mean_ci(x)

@@ -10,21 +10,6 @@ IDS = tuple(ENV_IDS)  # every registered id
 SMALL = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5)
 
 
-@pytest.fixture(autouse=True, scope="session")
-def _bank_dir(tmp_path_factory):
-    """Banks of the tests go to a fresh folder (the real cache is left alone)."""
-    import os
-
-    folder = tmp_path_factory.mktemp("banks")
-    old = os.environ.get("VERTEX_ENV_BANK_DIR")
-    os.environ["VERTEX_ENV_BANK_DIR"] = str(folder)
-    yield folder
-    if old is None:
-        os.environ.pop("VERTEX_ENV_BANK_DIR", None)
-    else:
-        os.environ["VERTEX_ENV_BANK_DIR"] = old
-
-
 def make(env_id="vertex_env/Nematic-v1", **kw):
     return gym.make(env_id, **{**SMALL, **kw})
 

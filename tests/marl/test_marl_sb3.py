@@ -14,15 +14,6 @@ SMALL = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5,
 N_AGENTS = 16
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _banks(tmp_path_factory):
-    """Banks of start states made here go to a fresh folder."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("VERTEX_ENV_BANK_DIR", str(tmp_path_factory.mktemp("banks")))
-    yield
-    mp.undo()
-
-
 def test_slots_shapes_and_auto_reset():
     venv = make_agent_vec_env("vertex_env/Nematic-v1", n_envs=2, seed=10, **SMALL)
     assert isinstance(venv, AgentVecEnv)
