@@ -63,28 +63,29 @@ def level_runs(pool, path, done, nx, k_p, p0, zeta):
     return passed, len(rows)
 
 
-def measure(out, workers):
+def measure(out, workers, sizes=(16, 32)):
     path = Path(out) / "runs.jsonl"
     path.parent.mkdir(parents=True, exist_ok=True)
     done = [json.loads(x) for x in path.read_text().splitlines()] if path.exists() else []
     table = []
     pool = ProcessPoolExecutor(workers) if workers > 1 else None  # 1: in this process
     try:
-        for nx, kps in ((16, K_P), (32, K_P[-1:])):
+        for nx, kps in [(n, K_P if n == 16 else K_P[-1:]) for n in sizes]:
             for k_p in kps:
                 for p0 in P0:
-                    best = 0.0
+                    best, censored = 0.0, False
                     for f in FACTORS:
                         zeta = round(f * estimate(k_p, p0), 6)
                         passed, ran = level_runs(pool, path, done, nx, k_p, p0, zeta)
                         print(f"nx {nx} k_p {k_p} p0 {p0} zeta {zeta:.4f}: {passed}/{ran}",
                               flush=True)
                         if passed >= len(SEEDS) - 1:  # 9 of 10
-                            best = zeta
+                            best, censored = zeta, f == FACTORS[-1]
                         else:
                             break
+                    # censored: even the largest level passed, so the limit lies above it
                     table.append(dict(nx=nx, k_p=k_p, p0=p0, estimate=round(estimate(k_p, p0), 6),
-                                      zeta_max=best))
+                                      zeta_max=best, censored=censored))
     finally:
         if pool is not None:
             pool.shutdown()
@@ -107,7 +108,10 @@ def figure(out, dest):
         sel = [r for r in rows if float(r["p0"]) == p0 and r["nx"] == "16"]
         k = [float(r["k_p"]) for r in sel]
         ax.plot(k, [float(r["zeta_max"]) for r in sel], "o-", color=colour,
-                label=f"measured, p0 = {p0} (16x16)")
+                label=f"measured, p0 = {p0} (16x16; ^: at least)")
+        up = [r for r in sel if r.get("censored") == "True"]
+        ax.plot([float(r["k_p"]) for r in up], [float(r["zeta_max"]) for r in up], "^",
+                color=colour, ms=9)
         ax.plot(k, [estimate(x, p0) for x in k], "--", color=colour,
                 label=f"4 k_p (p_hex - p0), p0 = {p0}")
         big = [r for r in rows if float(r["p0"]) == p0 and r["nx"] == "32"]
@@ -127,11 +131,12 @@ def main(argv=None):
     ap.add_argument("--out", required=True)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--figure")
+    ap.add_argument("--only-16", action="store_true", help="skip the 32x32 levels")
     args = ap.parse_args(argv)
     if args.figure:
         figure(args.out, args.figure)
         return
-    for row in measure(args.out, args.workers):
+    for row in measure(args.out, args.workers, sizes=(16,) if args.only_16 else (16, 32)):
         print(row)
 
 
