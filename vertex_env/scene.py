@@ -22,10 +22,10 @@ DTYPES = ("float64",)
 
 #: shape index of the regular hexagon
 P_HEX = math.sqrt(8.0 * math.sqrt(3.0))
-#: the measured extensile limit over the linear estimate 4 k_p (p_hex - p0), the smallest ratio
-#: over k_p in {0.02, 0.05, 0.1, 0.2} and p0 in {3.2, 3.6} (scripts/extensile_limit.py,
-#: docs/model.md "The extensile limit")
-EXTENSILE_FACTOR = 1.0
+#: the measured extensile limit over the linear estimate 4 k_p (p_hex - p0): 1.5 at p0 = 3.2 for
+#: k_p = 0.02 and 0.05 (16x16, 9 of 10 seeds to t = 1000); at p0 = 3.6 the limit lies above 4x
+#: the estimate (scripts/extensile_limit.py, docs/model.md "The extensile limit")
+EXTENSILE_FACTOR = 1.5
 
 
 def extensile_limit(k_p: float, p0: float) -> float:
