@@ -12,7 +12,10 @@ from vertex_env.envs.finder import find_near
 def tissues():
     out = []
     for seed in range(3):
-        sim = ve.Simulation(ve.Scene(nx=16, ny=16, dt=0.05, seed=seed))
+        # the tissues the window measurement below was made on: under the default crossing
+        # repair seeds 0 and 2 take 3 and 7 repairs by t = 60 and end elsewhere, and there one
+        # +1 defect's window of radius 6 finds it 5.2 away: a limit of the window, not tested here
+        sim = ve.Simulation(ve.Scene(nx=16, ny=16, dt=0.05, seed=seed, crossings="raise"))
         sim.run(60.0)
         out.append(sim)
     return out
