@@ -6,7 +6,7 @@ import pickle
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import make, same
+from conftest import SMALL, make, same
 
 import vertex_env
 from vertex_env import observables as obs_
@@ -232,8 +232,6 @@ def test_render_marks_the_tissue(env_id):
 
 def test_a_zeta_range_beyond_the_extensile_limit_warns():
     import warnings
-
-    from conftest import SMALL
 
     with pytest.warns(vertex_env.ExtensileWarning, match="zeta_range's upper end"):
         gym.make("vertex_env/Nematic-v1", zeta_range=(-0.36, 0.3), **SMALL).close()
