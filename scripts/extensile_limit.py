@@ -32,9 +32,14 @@ def estimate(k_p, p0):
 
 
 def one_run(nx, k_p, p0, zeta, seed):
-    from vertex_env import NumericalInstabilityError, Scene, Simulation
+    import warnings
 
-    sim = Simulation(Scene(nx=nx, ny=nx, k_p=k_p, p0=p0, zeta=zeta, seed=seed))
+    from vertex_env import ExtensileWarning, NumericalInstabilityError, Scene, Simulation
+
+    with warnings.catch_warnings():  # beyond the limit on purpose: this measures it
+        warnings.simplefilter("ignore", ExtensileWarning)
+        scene = Scene(nx=nx, ny=nx, k_p=k_p, p0=p0, zeta=zeta, seed=seed)
+    sim = Simulation(scene)
     reason = "ok"
     try:
         sim.run(T_END)
