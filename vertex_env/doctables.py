@@ -241,6 +241,65 @@ def claims_summary(root=ROOT, rel="docs/figures/paper/claims.md") -> str:
     return "\n".join(lines)
 
 
+def _jsonl(path):
+    return [json.loads(x) for x in Path(path).read_text().splitlines() if x.strip()]
+
+
+REPAIR_JOBS = {  # scripts/crossing_repair.py's jobs, as the docs name them
+    "welch1k": "32x32 to t = 1e3", "setA": "32x32 to t = 4e4", "p64": "64x64 to t = 1e3",
+    "z36": "24x24, zeta -0.36 after a warm-up, 1e3 more",
+}
+
+
+def repair_runs(root=ROOT) -> str:
+    """The runs of ``scripts/crossing_repair.py`` (``docs/data/crossing_repair/*.jsonl``): per
+    job and policy, how many reached their end, the repairs among the T1s, and where the others
+    stopped."""
+    lines = ["| scene | policy | runs | reached the end | repairs / T1s | stops (t) |",
+             "|---|---|---:|---:|---|---|"]
+    folder = Path(root) / "docs" / "data" / "crossing_repair"
+    for job, label in REPAIR_JOBS.items():
+        path = folder / f"{job}.jsonl"
+        if not path.exists():
+            continue
+        rows = _jsonl(path)
+        for policy in sorted({r["policy"] for r in rows}, reverse=True):
+            of = [r for r in rows if r["policy"] == policy]
+            stops = sorted(r["reached"] for r in of if r["reason"] != "ok")
+            lines.append(f"| {label} | `{policy}` | {len(of)} | "
+                         f"{sum(r['reason'] == 'ok' for r in of)} | "
+                         f"{sum(r['repairs'] for r in of):,} / {sum(r['t1'] for r in of):,} | "
+                         f"{', '.join(f'{t:.0f}' for t in stops) or '-'} |")
+    return "\n".join(lines)
+
+
+def extensile_limits(root=ROOT) -> str:
+    """``docs/data/extensile_limit/limits.csv`` (``scripts/extensile_limit.py``) with, from its
+    runs, how many seeds stopped at the first level that failed."""
+    folder = Path(root) / "docs" / "data" / "extensile_limit"
+    with open(folder / "limits.csv", newline="") as f:
+        limits = list(csv.DictReader(f))
+    runs = _jsonl(folder / "runs.jsonl")
+    lines = ["| size | k_p | p0 | estimate 4 k_p (p_hex - p0) | largest stable zeta | "
+             "first level that failed |", "|---|---:|---:|---:|---|---|"]
+    for r in limits:
+        key = (int(r["nx"]), float(r["k_p"]), float(r["p0"]))
+        est, best = float(r["estimate"]), float(r["zeta_max"])
+        above = sorted({x["zeta"] for x in runs
+                        if (x["nx"], x["k_p"], x["p0"]) == key and x["zeta"] > best + 1e-12})
+        nxt = "-"
+        if above:
+            lv = [x for x in runs if (x["nx"], x["k_p"], x["p0"], x["zeta"]) == (*key, above[0])]
+            bad = sorted(x["reached"] for x in lv if not x["ok"])
+            if len(bad) >= 2:
+                nxt = (f"{above[0]:.3g}: {len(bad)} of {len(lv)} seeds stopped (t = "
+                       f"{', '.join(f'{t:.0f}' for t in bad)})")
+        kind = "at least " if r["censored"] == "True" else ""
+        lines.append(f"| {r['nx']}x{r['nx']} | {float(r['k_p']):g} | {float(r['p0']):g} | "
+                     f"{est:.3g} | {kind}{best:.3g} ({best / est:.2g}x) | {nxt} |")
+    return "\n".join(lines)
+
+
 def _card_tables():
     """A model card shows its test bank and the next bank in full; a route read on more banks
     also gets one row per bank (``banks.<task>.<route>``)."""
@@ -261,6 +320,8 @@ TABLES = {
     "bench.sizes": lambda root, here: bench_sizes(root),
     "claims.summary": lambda root, here: claims_summary(root),
     "claims.quick": lambda root, here: claims_summary(root, "docs/figures/claims.md"),
+    "repair.runs": lambda root, here: repair_runs(root),
+    "extensile.limits": lambda root, here: extensile_limits(root),
     **_card_tables(),
 }
 
