@@ -103,6 +103,7 @@ def measure(out, workers, sizes=(16, 32)):
 
 def figure(out, dest):
     import matplotlib
+    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -124,6 +125,8 @@ def figure(out, dest):
                 color=colour, mfc="none", label=f"measured, p0 = {p0} (32x32)")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    ax.set_xticks(K_P, [f"{k:g}" for k in K_P])
+    ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
     ax.set_xlabel("k_p")
     ax.set_ylabel("largest zeta > 0 (9 of 10 to t = 1000)")
     ax.legend(fontsize=6)

@@ -23,8 +23,8 @@ DTYPES = ("float64",)
 #: shape index of the regular hexagon
 P_HEX = math.sqrt(8.0 * math.sqrt(3.0))
 #: the measured extensile limit over the linear estimate 4 k_p (p_hex - p0): 1.5 at p0 = 3.2 for
-#: k_p = 0.02 and 0.05 (16x16, 9 of 10 seeds to t = 1000); at p0 = 3.6 the limit lies above 4x
-#: the estimate (scripts/extensile_limit.py, docs/model.md "The extensile limit")
+#: k_p = 0.02-0.1, 2 at 0.2 (16x16, 9 of 10 seeds to t = 1000); at p0 = 3.6 above 4 for every
+#: k_p (scripts/extensile_limit.py, docs/model.md "The extensile limit")
 EXTENSILE_FACTOR = 1.5
 
 
