@@ -232,10 +232,7 @@ def t1_apply(tissue, geom, work, params, flags, pos, chunks):
         if changes < 0:
             return -1
     if params[CROSSINGS] == REPAIR:
-        repaired = t1.repair_inversions(tissue, geom, work, params, flags, pos)
-        if repaired < 0:
-            return -1
-        changes += repaired
+        changes += t1.repair_inversions(tissue, geom, work, params, flags, pos)
     work.calls[CALL_T1_SCAN] += 1
     n = scan_chunks(tissue.junction_alive, geom.length, tissue.prev_length, params[L0],
                     work.chunk_candidates, work.chunk_counts, work.candidates,

@@ -438,8 +438,9 @@ class Simulation:
     @property
     def repair_events(self) -> np.ndarray:
         """The crossing repairs so far (``Scene.crossings="repair"``, ``t1.repair_inversions``),
-        as ``t1_events`` records: each a T1 made at once, the moment a junction longer than
-        ``l0`` turned inside out."""
+        as ``t1_events`` records: each the T1 the paper's rule missed for a junction longer than
+        ``l0`` that turned inside out, merged the step it did (and resolved at 1.5 l0 after
+        the hold)."""
         ev = self.topology_events
         return _t1_records(ev[ev[:, 1] == EVENT_REPAIR])
 

@@ -66,21 +66,24 @@ def allocate_work(nv: int, nj: int, nc: int, threaded: bool = False) -> Work:
     passes use (``half_force``, the per-chunk candidate lists) are empty unless ``threaded``:
     the same array types, so no second compiled specialisation, and no memory for serial runs."""
     t = 1 if threaded else 0
-    return Work(
-        force=np.zeros((nv, 2)), half_force=np.zeros((2 * nj * t, 2)), tension_rate=np.zeros(nj),
-        cell_terms=np.zeros((nc, 4)), pos_prev=np.zeros((nv, 2)), tension_prev=np.zeros(nj),
-        saved=np.zeros(2), status=np.ones(1, np.int64), candidates=np.zeros(nj, np.int64),
-        touched=np.full(nv, -1, np.int64), calls=np.zeros(N_CALL_COUNTERS, np.int64),
-        stage_pos=np.zeros((nv, 2)), stage_tension=np.zeros(nj),
-        k_pos=np.zeros((MAX_STAGES, nv, 2)), k_tension=np.zeros((MAX_STAGES, nj)),
-        chunk_candidates=np.zeros(nj * t, np.int64),
-        chunk_counts=np.zeros(MAX_CHUNKS * t, np.int64),
+    work = Work(
+        force=np.empty((nv, 2)), half_force=np.empty((2 * nj * t, 2)), tension_rate=np.empty(nj),
+        cell_terms=np.empty((nc, 4)), pos_prev=np.empty((nv, 2)), tension_prev=np.empty(nj),
+        saved=np.empty(2), status=np.empty(1, np.int64), candidates=np.empty(nj, np.int64),
+        touched=np.empty(nv, np.int64), calls=np.empty(N_CALL_COUNTERS, np.int64),
+        stage_pos=np.empty((nv, 2)), stage_tension=np.empty(nj),
+        k_pos=np.empty((MAX_STAGES, nv, 2)), k_tension=np.empty((MAX_STAGES, nj)),
+        chunk_candidates=np.empty(nj * t, np.int64),
+        chunk_counts=np.empty(MAX_CHUNKS * t, np.int64),
     )
+    reset_work(work)  # the one place that says what a fresh work space holds
+    return work
 
 
 def reset_work(work: Work) -> None:
-    """Put ``work`` back, in place, to what ``allocate_work`` gives: a restored state then steps
-    exactly as a fresh copy of it would (the T1 stamps ``touched`` of another history would
+    """Put ``work``, in place, into the state of a fresh work space (``allocate_work`` uses it):
+    zeros, ``status`` = [a vertex may have left the box], no T1 stamps. A restored state then
+    steps exactly as a fresh copy of it would (the T1 stamps ``touched`` of another history would
     refuse T1s at the same step numbers, a stale ``status`` would skip the first wrap)."""
     for name in WORK_FIELDS:
         getattr(work, name)[...] = 0

@@ -38,9 +38,9 @@ from .effects import CALL_T1_SCAN
 from .effects.compose import after_merge, after_resolve
 from .geometry import drop_merged_sides, refresh_around_vertex
 from .mesh.halfedge import (
-    COUNTER_EVENTS,
     COUNTER_HOLDS,
     COUNTER_STEP,
+    EVENT_MERGE,
     EVENT_REPAIR,
     ccw_next,
 )
@@ -241,17 +241,17 @@ def merge_candidates(tissue, geom, work, params, flags, n):
         j = cand[m]
         if not candidate_ok(tissue, geom, touched, step, j):
             continue
-        touched[merge_and_hold(tissue, geom, params, flags, j)] = step
+        touched[merge_and_hold(tissue, geom, params, flags, j, np.int64(EVENT_MERGE))] = step
         changes += 1
     return changes
 
 
 @inline_kernel
-def merge_and_hold(tissue, geom, params, flags, j):
+def merge_and_hold(tissue, geom, params, flags, j, kind):
     """Merge junction ``j`` into a four-fold vertex held for ``hold`` (a T1's first half, with
-    the enabled effects' hook); returns the vertex."""
+    the enabled effects' hook), logged as ``kind``; returns the vertex."""
     drop_merged_sides(tissue, geom, j)
-    v = merge(tissue, j)
+    v = merge(tissue, j, kind)
     tissue.prev_length[j] = 0.0
     start_hold(tissue, v, params[HOLD])
     after_merge(tissue, params, flags, j)
@@ -354,10 +354,7 @@ def repair_inversions(tissue, geom, work, params, flags, pos):
         j = cand[m]
         if not candidate_ok(tissue, geom, touched, step, j):
             continue
-        row = tissue.counters[COUNTER_EVENTS]
-        v = merge_and_hold(tissue, geom, params, flags, j)
-        if row < tissue.events.shape[0]:
-            tissue.events[row, 1] = EVENT_REPAIR
+        v = merge_and_hold(tissue, geom, params, flags, j, np.int64(EVENT_REPAIR))
         tissue.hold_he[v] = -2 - tissue.hold_he[v]  # marks a repair's hold (resolve_due)
         touched[v] = step
         # the candidate scan that follows reads (and remembers) the lengths at the new vertex
@@ -382,10 +379,7 @@ def apply(tissue, geom, work, params, flags, pos):
         if changes < 0:
             return -1
     if params[CROSSINGS] == REPAIR:
-        repaired = repair_inversions(tissue, geom, work, params, flags, pos)
-        if repaired < 0:
-            return -1
-        changes += repaired
+        changes += repair_inversions(tissue, geom, work, params, flags, pos)
     work.calls[CALL_T1_SCAN] += 1
     n = scan_candidates(tissue.junction_alive, geom.length, tissue.prev_length, params[L0],
                         work.candidates, tissue, geom.edge, 0)

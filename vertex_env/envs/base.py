@@ -5,7 +5,7 @@ docstring documents them.
 Their design, and why:
 
 * Euler ``dt = 0.05`` by default instead of the paper's 0.01: the project's accuracy study
-  (``docs/accuracy/``, README "Accuracy") finds Euler dt = 0.05 within the ensemble error of
+  (``docs/accuracy.md``) finds Euler dt = 0.05 within the ensemble error of
   the converged reference for S, <q>, the +1 defect count and the T1 rate at 16x16 (24 seeds)
   and 32x32 (6 seeds), at a fifth of the cost; dt = 0.1 is not (the T1 rate drops).
 * Episodes start from a bank of warmed-up states (``bank.StartBank``): made once, cached on

@@ -17,7 +17,6 @@ from .halfedge import (
     COUNTER_EVENTS,
     COUNTER_FREE_J,
     COUNTER_FREE_V,
-    EVENT_MERGE,
     EVENT_RESOLVE,
     ccw_next,
     edge_vector,
@@ -63,9 +62,10 @@ def relative_centre(tissue, h0):
 
 
 @kernel
-def merge(tissue, j):
+def merge(tissue, j, kind):
     """Collapse junction ``j`` into a four-fold vertex at its midpoint; frees the slots of ``j``
-    and of its far end, and logs the event. Returns the vertex; its ``vertex_he`` leaves it
+    and of its far end, and logs the event as ``kind`` (``EVENT_MERGE``, or ``EVENT_REPAIR``
+    for a crossing repair). Returns the vertex; its ``vertex_he`` leaves it
     inside cell A (the sector of a cell that loses contact on resolution)."""
     h = 2 * j
     g = h + 1
@@ -114,7 +114,7 @@ def merge(tissue, j):
     tissue.counters[COUNTER_FREE_V] += 1
     tissue.free_junctions[tissue.counters[COUNTER_FREE_J]] = j
     tissue.counters[COUNTER_FREE_J] += 1
-    log_event(tissue, np.int64(EVENT_MERGE), a, cell_a, cell_b, cell_c, cell_d, j)
+    log_event(tissue, kind, a, cell_a, cell_b, cell_c, cell_d, j)
     return a
 
 
