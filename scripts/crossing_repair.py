@@ -48,11 +48,12 @@ def observe(sim, t1_before, t_before):
     return dict(t=round(sim.t, 6), S=nematic_order(sim), q=mean_shape_index(sim),
                 kappa=float(np.mean(elongation(sim))), n_plus1=plus, t1_count=t1,
                 t1_rate=(t1 - t1_before) / max(sim.t - t_before, 1e-12),
-                repairs=sim.repair_count)
+                repairs=sim.repair_count, contacts=sim.contact_count)
 
 
 def one_run(job, policy, seed, out):
     from vertex_env import NumericalInstabilityError, Scene, Simulation
+    from vertex_env.mesh import TopologyError
 
     spec = JOBS[job]
     ckpt = Path(out) / "checkpoints" / f"{job}_{policy}_s{seed}.npz"
@@ -81,7 +82,7 @@ def one_run(job, policy, seed, out):
         try:
             sim.run(t_rec + offset - sim.t)
             sim.check()
-        except NumericalInstabilityError as err:
+        except (NumericalInstabilityError, TopologyError) as err:  # check() raises the latter
             reason = str(err).splitlines()[0][:200]
             break
         rec = observe(sim, t1_before, t_before)
@@ -92,8 +93,13 @@ def one_run(job, policy, seed, out):
         sim.save(ckpt)
         meta_path.write_text(json.dumps(dict(records=records, offset=offset,
                                              cpu=time.process_time() - start)))
+    from vertex_env.observables.flicker import undone_fraction
+
+    t1_log = sim.t1_events
     return dict(job=job, policy=policy, seed=seed, reached=round(sim.t - offset, 4),
-                reason=reason, t1=sim.t1_count, repairs=sim.repair_count, records=records,
+                undone_01=undone_fraction(t1_log, 0.1), undone_1=undone_fraction(t1_log, 1.0),
+                reason=reason, t1=sim.t1_count, repairs=sim.repair_count,
+                contacts=sim.contact_count, records=records,
                 cpu_s=round(time.process_time() - start, 1))
 
 
@@ -114,9 +120,15 @@ def report(out):
             ok = [r for r in rs if r["reason"] == "ok"]
             t1 = sum(r["t1"] for r in rs)
             rep = sum(r["repairs"] for r in rs)
+            con = sum(r.get("contacts", 0) for r in rs)
             cpu = sum(r["cpu_s"] for r in rs) / 3600
             print(f"  {pol}: {len(ok)}/{len(rs)} reached the end; T1s {t1}, repairs {rep} "
-                  f"({rep / max(t1, 1):.2e} of T1s); {cpu:.2f} core-hours")
+                  f"({rep / max(t1, 1):.2e} of T1s), contacts {con}; {cpu:.2f} core-hours")
+            flick = [r["undone_01"] for r in rs if "undone_01" in r]
+            if flick:
+                print(f"  {pol}: T1s undone within 0.1: {np.mean(flick):.1%} "
+                      f"({min(flick):.1%}-{max(flick):.1%} over runs); within 1: "
+                      f"{np.mean([r['undone_1'] for r in rs]):.1%}")
             for r in rs:
                 if r["reason"] != "ok":
                     print(f"    seed {r['seed']} stopped at t = {r['reached']}: {r['reason']}")
@@ -169,7 +181,7 @@ def main(argv=None):
         with path.open("a") as fh:
             fh.write(json.dumps(row) + "\n")
         print(json.dumps({k: row[k] for k in ("policy", "seed", "reached", "reason",
-                                              "repairs", "cpu_s")}), flush=True)
+                                              "repairs", "contacts", "cpu_s")}), flush=True)
     if pool is not None:
         pool.shutdown()
 

@@ -35,6 +35,7 @@ def one_run(nx, k_p, p0, zeta, seed):
     import warnings
 
     from vertex_env import ExtensileWarning, NumericalInstabilityError, Scene, Simulation
+    from vertex_env.mesh import TopologyError
 
     with warnings.catch_warnings():  # beyond the limit on purpose: this measures it
         warnings.simplefilter("ignore", ExtensileWarning)
@@ -44,8 +45,8 @@ def one_run(nx, k_p, p0, zeta, seed):
     try:
         sim.run(T_END)
         sim.check()
-    except NumericalInstabilityError as err:
-        reason = err.reason
+    except (NumericalInstabilityError, TopologyError) as err:  # check() raises the latter
+        reason = getattr(err, "reason", str(err))
     return dict(nx=nx, k_p=k_p, p0=p0, zeta=zeta, seed=seed, reached=round(sim.t, 3),
                 ok=reason == "ok", reason=reason[:120], repairs=sim.repair_count)
 

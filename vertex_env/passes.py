@@ -10,8 +10,9 @@ import numpy as np
 
 from vertex_env._jit import inline_kernel, kernel
 
+from . import contact as contact_pass
 from . import motion, parallel, t1
-from .effects import compose
+from .effects import NEED_SHAPE, compose
 from .parameters import MAX_EDGE
 
 
@@ -50,6 +51,14 @@ def t1_apply(tissue, geom, work, params, flags, pos, chunks):
     if chunks is not None:
         return parallel.t1_apply(tissue, geom, work, params, flags, pos, chunks)
     return t1.apply(tissue, geom, work, params, flags, pos)
+
+
+@kernel
+def contact(tissue, geom, work, params, flags):
+    """``contact.apply``: the crossing repair's contact (serial under threads too: it reads
+    every cell's corners, and acts on a few). Returns the contacts made, or -1."""
+    return contact_pass.apply(tissue, geom, work, params, (flags & NEED_SHAPE) != 0,
+                              tissue.pos)
 
 
 @inline_kernel

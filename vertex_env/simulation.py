@@ -23,6 +23,7 @@ from .mesh.halfedge import (
     COUNTER_HOLDS,
     COUNTER_STEP,
     EVENT_COLUMNS,
+    EVENT_CONTACT,
     EVENT_MERGE,
     EVENT_REPAIR,
     Tissue,
@@ -39,6 +40,8 @@ Energy.__doc__ = "e_VM, sum_j gamma_j l_j, and their sum (the paper's Fig. 1c en
 
 T1_DTYPE = np.dtype([("time", "f8"), ("vertex", "i8"), ("cells_lost", "i8", (2,)),
                      ("cells_gained", "i8", (2,)), ("junction", "i8")])
+CONTACT_DTYPE = np.dtype([("time", "f8"), ("vertex", "i8"), ("cells", "i8", (4,)),
+                          ("junction", "i8")])
 
 
 def _t1_records(ev: np.ndarray) -> np.ndarray:
@@ -420,20 +423,24 @@ class Simulation:
         ev = self.topology_events
         return _t1_records(ev[(ev[:, 1] == EVENT_MERGE) | (ev[:, 1] == EVENT_REPAIR)])
 
-    @property
-    def t1_count(self) -> int:
-        """Number of T1 transitions (counted at their merge) so far: a running tally, so a call
-        costs only the log chunks drained since the last one (``len(t1_events)`` rebuilds the
-        whole history)."""
+    def _tally(self, name: str, kinds: tuple) -> int:
+        """A running count of the logged events of ``kinds``: a call costs only the log chunks
+        drained since the last one (filtering ``topology_events`` rebuilds the whole history)."""
         self._drain_events()
-        counted, total = getattr(self, "_t1_tally", (0, 0))
+        tallies = self.__dict__.setdefault("_tallies", {})
+        counted, total = tallies.get(name, (0, 0))
         if counted > len(self._events):  # the log was replaced (restore, load): count afresh
             counted, total = 0, 0
         for chunk in self._events[counted:]:
-            total += int(np.count_nonzero((chunk[:, 1] == EVENT_MERGE)
-                                          | (chunk[:, 1] == EVENT_REPAIR)))
-        self._t1_tally = (len(self._events), total)
+            total += int(np.count_nonzero(np.isin(chunk[:, 1], kinds)))
+        tallies[name] = (len(self._events), total)
         return total
+
+    @property
+    def t1_count(self) -> int:
+        """Number of T1 transitions (counted at their merge) so far, repairs among them (a
+        running tally)."""
+        return self._tally("t1", (EVENT_MERGE, EVENT_REPAIR))
 
     @property
     def repair_events(self) -> np.ndarray:
@@ -446,8 +453,28 @@ class Simulation:
 
     @property
     def repair_count(self) -> int:
-        """Number of crossing repairs so far (each also counted in ``t1_count``)."""
-        return int(np.count_nonzero(self.topology_events[:, 1] == EVENT_REPAIR))
+        """Number of crossing repairs so far (each also counted in ``t1_count``; a running
+        tally)."""
+        return self._tally("repair", (EVENT_REPAIR,))
+
+    @property
+    def contact_events(self) -> np.ndarray:
+        """The crossing repair's contacts so far (``vertex_env.contact``): rows of ``time``,
+        ``vertex`` (the one put back), ``cells`` (the three or four round it, -1 padding) and
+        ``junction`` (of the side it touched). Contacts are not T1s."""
+        ev = self.topology_events
+        ev = ev[ev[:, 1] == EVENT_CONTACT]
+        out = np.zeros(len(ev), CONTACT_DTYPE)
+        out["time"] = ev[:, 0]
+        out["vertex"] = ev[:, 2]
+        out["cells"] = ev[:, 3:7]
+        out["junction"] = ev[:, 7]
+        return out
+
+    @property
+    def contact_count(self) -> int:
+        """Number of contacts so far (a running tally)."""
+        return self._tally("contact", (EVENT_CONTACT,))
 
     @property
     def effect_calls(self) -> dict:
@@ -528,7 +555,7 @@ class Simulation:
         self.scene = other.scene
         self._params[:] = other._params
         self._events = [e.copy() for e in other._events]
-        self._t1_tally = getattr(other, "_t1_tally", (0, 0))
+        self._tallies = dict(getattr(other, "_tallies", {}))
         reset_work(self._work)  # as a fresh copy's: no T1 stamps of this simulation's history
         return self
 

@@ -28,7 +28,7 @@ import numpy as np
 from vertex_env._jit import inline_kernel, kernel
 
 from .effects import N_CALL_COUNTERS, NEED_SHAPE, SHAPE_TENSION, T1
-from .geometry import rebuild_cell_row, refresh_after_events, refresh_fan_rows
+from .geometry import MAX_SIDES, rebuild_cell_row, refresh_after_events, refresh_fan_rows
 from .integrators import ADAPTIVE, EULER, MAX_STAGES, adaptive_update, fixed_rk_update
 from .mesh.halfedge import COUNTER_EVENTS, COUNTER_STEP, wrap_vertices
 from .mesh.simplicity import self_intersecting_cells
@@ -36,6 +36,7 @@ from .motion import NEEDS_WRAP, copy_state
 from .parallel import MAX_CHUNKS
 from .parameters import (
     ALLOW,
+    BAD_EDGE,
     BAD_TENSION,
     BAD_TOPOLOGY,
     CROSSING,
@@ -44,19 +45,29 @@ from .parameters import (
     LOG_FULL,
     MAX_EDGE,
     OK,
+    REPAIR,
     TOO_MANY_SIDES,
 )
-from .passes import euler_update, evaluate_rates, first_non_finite_tension, geometry, t1_apply
+from .passes import (
+    contact,
+    euler_update,
+    evaluate_rates,
+    first_non_finite_tension,
+    geometry,
+    t1_apply,
+)
 
 WORK_FIELDS = ("force", "half_force", "tension_rate", "cell_terms", "pos_prev",
                "tension_prev", "saved", "status", "candidates", "touched", "calls", "stage_pos",
-               "stage_tension", "k_pos", "k_tension", "chunk_candidates", "chunk_counts")
+               "stage_tension", "k_pos", "k_tension", "chunk_candidates", "chunk_counts",
+               "corners")
 Work = namedtuple("Work", WORK_FIELDS)
 Work.__doc__ = """Scratch space of the step loop: forces, rates, per-cell force terms, the last
 good state (for roll-back),
 ``status`` = [a vertex left the box], T1 candidates, per-vertex change stamps, and ``calls``,
 how many times each effect was evaluated (tests use it to show disabled effects cost nothing),
-the stage buffers of the Runge-Kutta schemes, and ``half_force`` (2 nj, 2), each junction's push on
+the stage buffers of the Runge-Kutta schemes, ``corners`` (2, MAX_SIDES), one cell's corners
+for the crossing repair's contact, and ``half_force`` (2 nj, 2), each junction's push on
 each of its ends, which the threaded passes gather per vertex, and the per-chunk T1 candidate
 lists of the threaded scan."""
 
@@ -75,6 +86,7 @@ def allocate_work(nv: int, nj: int, nc: int, threaded: bool = False) -> Work:
         k_pos=np.empty((MAX_STAGES, nv, 2)), k_tension=np.empty((MAX_STAGES, nj)),
         chunk_candidates=np.empty(nj * t, np.int64),
         chunk_counts=np.empty(MAX_CHUNKS * t, np.int64),
+        corners=np.empty((2, MAX_SIDES)),
     )
     reset_work(work)  # the one place that says what a fresh work space holds
     return work
@@ -192,8 +204,9 @@ def finish_step(tissue, geom, work, params, flags, chunks):
 
 @inline_kernel
 def t1_phase(tissue, geom, work, params, flags, chunks):
-    """The T1 phase (scenes with ``t1``) and the geometry of what it changed. Returns a
-    status."""
+    """The T1 phase (scenes with ``t1``) and the geometry of what it changed, then (under
+    ``crossings="repair"``) the contact of cells that cross with no junction to collapse
+    (``contact.apply``). Returns a status."""
     if flags & T1:
         first_event = tissue.counters[COUNTER_EVENTS]
         changes = t1_apply(tissue, geom, work, params, flags, tissue.pos, chunks)
@@ -208,6 +221,8 @@ def t1_phase(tissue, geom, work, params, flags, chunks):
             if status != OK:
                 geom.diag[0] = status
                 return status
+        if params[CROSSINGS] == REPAIR and contact(tissue, geom, work, params, flags) < 0:
+            return BAD_EDGE
     return OK
 
 

@@ -51,7 +51,7 @@ import numpy as np
 from vertex_env._jit import inline_kernel, kernel
 
 COUNTER_STEP, COUNTER_EVENTS, COUNTER_FREE_V, COUNTER_FREE_J, COUNTER_HOLDS = range(5)
-EVENT_MERGE, EVENT_RESOLVE, EVENT_REPAIR = 1, 2, 3
+EVENT_MERGE, EVENT_RESOLVE, EVENT_REPAIR, EVENT_CONTACT = 1, 2, 3, 4
 EVENT_COLUMNS = ("time", "kind", "vertex", "cell_a", "cell_b", "cell_c", "cell_d", "junction")
 
 TISSUE_FIELDS = (

@@ -1,4 +1,4 @@
-"""Are the cells simple polygons? A compiled pass over every cell's pairs of edges.
+"""Are the cells simple polygons? A compiled pass over every cell.
 
 A cell is simple when no two of its non-adjacent edges cross (proper crossings: the segments
 cut each other at interior points). With every cell simple and counter-clockwise and the signed
@@ -7,8 +7,12 @@ the cells at any point add up to one), so this pass is what turns "the arrays ar
 into "the arrays are a tissue".
 
 It reads the geometry the step loop keeps fresh (the cell table and the per-junction edge
-vectors), so it needs no position look-ups: convex cells (most of them) cost one pass over their
-corners, the others a test of every pair of edges.
+vectors), so it needs no position look-ups. A cell that is star-shaped about the mean of its
+corners (every side seen from there turning counter-clockwise, once round in all: every convex
+cell, and most of the others) is simple, which costs one pass over its corners
+(``star_simple``); only the others get the exact test of every pair of sides
+(``first_crossing``). The crossing repair's contact (``vertex_env.contact``) uses the same
+kernels every step.
 """
 import numpy as np
 
@@ -21,19 +25,60 @@ def _cross(ox, oy, ax, ay, bx, by):
 
 
 @kernel
-def _polygon_is_simple(xs, ys, n):
-    # fast path: every corner turns left and the edge directions go once round -> convex
-    left = 0
-    turns = 0
+def cell_corners(cell_edges, sides, edge, c, xy):
+    """The corners of cell ``c`` relative to its first one, into ``xy[0, :n]`` (x) and
+    ``xy[1, :n]`` (y): corner i is where half-edge ``cell_edges[c, i]`` starts. Returns n."""
+    n = sides[c]
+    x = 0.0
+    y = 0.0
     for i in range(n):
-        i1 = i + 1 if i + 1 < n else 0
-        i2 = i1 + 1 if i1 + 1 < n else 0
-        if _cross(xs[i], ys[i], xs[i1], ys[i1], xs[i2], ys[i2]) > 0.0:
-            left += 1
-        if (ys[i1] - ys[i] < 0.0) != (ys[i2] - ys[i1] < 0.0):
-            turns += 1
-    if left == n and turns <= 2:
-        return True
+        xy[0, i] = x
+        xy[1, i] = y
+        h = cell_edges[c, i]
+        j = h >> 1
+        if h & 1:
+            x -= edge[j, 0]
+            y -= edge[j, 1]
+        else:
+            x += edge[j, 0]
+            y += edge[j, 1]
+    return n
+
+
+@kernel
+def star_simple(xy, n):
+    """True if the polygon ``xy[:, :n]`` is star-shaped about the mean of its corners: seen from
+    there every side turns counter-clockwise (by less than half a turn) and the sides go once
+    round (one upward crossing of the horizontal through the mean). Such a polygon is simple.
+    False says nothing (``first_crossing`` decides)."""
+    mx = 0.0
+    my = 0.0
+    for i in range(n):
+        mx += xy[0, i]
+        my += xy[1, i]
+    mx /= n
+    my /= n
+    ax = xy[0, n - 1] - mx
+    ay = xy[1, n - 1] - my
+    ups = 0
+    for i in range(n):
+        bx = xy[0, i] - mx
+        by = xy[1, i] - my
+        if not ax * by - ay * bx > 0.0:
+            return False
+        if ay <= 0.0 < by:
+            ups += 1
+        ax = bx
+        ay = by
+    return ups == 1
+
+
+@kernel
+def first_crossing(xy, n):
+    """The first pair (i, k), i < k, of non-adjacent sides of the polygon ``xy[:, :n]`` that
+    cross properly (side i runs from corner i to corner i + 1), or (-1, -1)."""
+    xs = xy[0]
+    ys = xy[1]
     for i in range(n):
         i2 = i + 1 if i + 1 < n else 0
         for k in range(i + 2, n):
@@ -47,8 +92,16 @@ def _polygon_is_simple(xs, ys, n):
             d3 = _cross(xs[k], ys[k], xs[k2], ys[k2], xs[i], ys[i])
             d4 = _cross(xs[k], ys[k], xs[k2], ys[k2], xs[i2], ys[i2])
             if d3 * d4 < 0.0:
-                return False
-    return True
+                return i, k
+    return -1, -1
+
+
+@kernel
+def polygon_is_simple(xy, n):
+    """``xy[:, :n]`` is a simple polygon: star-shaped, or no pair of its sides crosses."""
+    if star_simple(xy, n):
+        return True
+    return first_crossing(xy, n)[0] < 0
 
 
 @kernel
@@ -56,26 +109,13 @@ def self_intersecting_cells(cell_edges, sides, edge, out):
     """Write the cells that are not simple polygons into ``out``; return how many there are.
 
     ``cell_edges[c, :sides[c]]``: the half-edges of cell c in order (``Geometry``);
-    ``edge[j]``: the vector of half-edge 2j (its twin's is minus that)."""
-    xs = np.empty(cell_edges.shape[1])
-    ys = np.empty(cell_edges.shape[1])
+    ``edge[j]``: the vector of half-edge 2j (its twin's is minus that). Allocates one corner
+    buffer a call (the step loop calls it once, at the end)."""
+    xy = np.empty((2, cell_edges.shape[1]))
     count = 0
     for c in range(sides.shape[0]):
-        n = sides[c]
-        x = 0.0
-        y = 0.0
-        for i in range(n):
-            xs[i] = x
-            ys[i] = y
-            h = cell_edges[c, i]
-            j = h >> 1
-            if h & 1:
-                x -= edge[j, 0]
-                y -= edge[j, 1]
-            else:
-                x += edge[j, 0]
-                y += edge[j, 1]
-        if not _polygon_is_simple(xs, ys, n):
+        n = cell_corners(cell_edges, sides, edge, c, xy)
+        if not polygon_is_simple(xy, n):
             if count < out.shape[0]:
                 out[count] = c
             count += 1
