@@ -8,8 +8,10 @@ merged vertex moves up to half a junction of ``REPAIR_WATCH`` l0). No topologica
 undoes that; an inelastic contact does.
 
 ``apply`` runs at the end of every T1 phase under ``crossings="repair"``, on the refreshed cell
-table. Every cell that is not star-shaped about the mean of its corners (``mesh.simplicity``:
-one pass over its corners, which every convex cell passes) gets the exact pair test. Where
+table. A cell that is star-shaped about the mean of its corners (``mesh.simplicity``: one pass
+over its corners, which every convex cell passes) is simple, and stays so until its corners
+may have moved by its slack: it is watched, not tested, until then (``apply``). A cell that
+is not gets the exact pair test. Where
 two sides cross, of the end points that lie behind the other side (to its right, within its
 length) the one that passed least far is put back onto that side's line, ``CONTACT_MARGIN``
 l0 inside. The moved vertex's junctions and cells are refreshed, and those cells are queued to
@@ -26,8 +28,8 @@ import numpy as np
 from vertex_env._jit import kernel
 
 from .geometry import cells_geometry, refresh_around_vertex
-from .mesh.halfedge import EVENT_CONTACT
-from .mesh.simplicity import cell_corners, first_crossing, star_simple
+from .mesh.halfedge import COUNTER_EVENTS, EVENT_CONTACT
+from .mesh.simplicity import cell_corners, first_crossing, star_simple, star_slack
 from .mesh.topology import log_event
 from .parameters import BAD_EDGE, L0, MAX_EDGE, OK
 
@@ -131,10 +133,38 @@ def touch(tissue, geom, pos, params, with_shape, c, xy, pending, n_pending):
 
 
 @kernel
-def apply(tissue, geom, work, params, with_shape, pos):
+def max_travel(pos, pos_prev):
+    """The largest distance a vertex moved in the step's update (``pos_prev``: the state the
+    step started from; free slots do not move)."""
+    d2 = 0.0
+    for v in range(pos.shape[0]):
+        dx = pos[v, 0] - pos_prev[v, 0]
+        dy = pos[v, 1] - pos_prev[v, 1]
+        d2 = max(d2, dx * dx + dy * dy)
+    return np.sqrt(d2)
+
+
+@kernel
+def apply(tissue, geom, work, params, with_shape, pos, first_event):
     """One contact phase (module docstring): returns the number of contacts made, or -1 if a
-    moved vertex broke a junction (the geometry then holds ``BAD_EDGE``)."""
+    moved vertex broke a junction (the geometry then holds ``BAD_EDGE``).
+
+    The watch: ``work.contact_travel`` adds up, step by step, the largest distance any vertex
+    moved in the update, a bound on how far every vertex has moved since. A cell found
+    star-shaped when the travel was D stays so, and simple, until the travel exceeds D plus
+    its ``star_slack`` (half of it, against round-off): only then (``work.contact_due``), or
+    when a T1 event of this phase (logged since ``first_event``) or a contact changed it, is it
+    tested again. A cell skipped so is simple, so the watch changes no result, only the cost."""
     xy = work.corners
+    due = work.contact_due
+    travel = work.contact_travel[0] + max_travel(pos, work.pos_prev)
+    work.contact_travel[0] = travel
+    events = tissue.events
+    for k in range(first_event, min(tissue.counters[COUNTER_EVENTS], events.shape[0])):
+        for col in range(3, 7):
+            c = np.int64(events[k, col])
+            if c >= 0:
+                due[c] = -1.0
     pending = work.candidates  # free after the T1 phase
     cell_edges = geom.cell_edges
     sides = geom.sides
@@ -142,9 +172,14 @@ def apply(tissue, geom, work, params, with_shape, pos):
     n_pending = np.int64(0)
     contacts = 0
     for c in range(sides.shape[0]):
-        n = cell_corners(cell_edges, sides, edge, c, xy)
-        if star_simple(xy, n):
+        if due[c] > travel:
             continue
+        n = cell_corners(cell_edges, sides, edge, c, xy)
+        slack = star_slack(xy, n)
+        if slack > 0.0:
+            due[c] = travel + 0.5 * slack
+            continue
+        due[c] = travel  # not star-shaped: tested again next step
         if first_crossing(xy, n)[0] < 0:
             continue
         made, n_pending = touch(tissue, geom, pos, params, with_shape, c, xy, pending,
@@ -154,11 +189,13 @@ def apply(tissue, geom, work, params, with_shape, pos):
             return -1
         contacts += made
     # the cells round the moved vertices, again (a queue: a cell there may move a vertex of
-    # another), as far as the queue holds
+    # another), as far as the queue holds; each is tested again next step
     read = np.int64(0)
     while read < n_pending:
-        made, n_pending = touch(tissue, geom, pos, params, with_shape, pending[read], xy,
-                                pending, n_pending)
+        c = pending[read]
+        due[c] = travel
+        made, n_pending = touch(tissue, geom, pos, params, with_shape, c, xy, pending,
+                                n_pending)
         read += 1
         if made < 0:
             geom.diag[0] = BAD_EDGE

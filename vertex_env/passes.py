@@ -54,11 +54,11 @@ def t1_apply(tissue, geom, work, params, flags, pos, chunks):
 
 
 @kernel
-def contact(tissue, geom, work, params, flags):
+def contact(tissue, geom, work, params, flags, first_event):
     """``contact.apply``: the crossing repair's contact (serial under threads too: it reads
     every cell's corners, and acts on a few). Returns the contacts made, or -1."""
     return contact_pass.apply(tissue, geom, work, params, (flags & NEED_SHAPE) != 0,
-                              tissue.pos)
+                              tissue.pos, first_event)
 
 
 @inline_kernel

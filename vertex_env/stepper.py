@@ -60,14 +60,16 @@ from .passes import (
 WORK_FIELDS = ("force", "half_force", "tension_rate", "cell_terms", "pos_prev",
                "tension_prev", "saved", "status", "candidates", "touched", "calls", "stage_pos",
                "stage_tension", "k_pos", "k_tension", "chunk_candidates", "chunk_counts",
-               "corners")
+               "corners", "contact_due", "contact_travel")
 Work = namedtuple("Work", WORK_FIELDS)
 Work.__doc__ = """Scratch space of the step loop: forces, rates, per-cell force terms, the last
 good state (for roll-back),
 ``status`` = [a vertex left the box], T1 candidates, per-vertex change stamps, and ``calls``,
 how many times each effect was evaluated (tests use it to show disabled effects cost nothing),
-the stage buffers of the Runge-Kutta schemes, ``corners`` (2, MAX_SIDES), one cell's corners
-for the crossing repair's contact, and ``half_force`` (2 nj, 2), each junction's push on
+the stage buffers of the Runge-Kutta schemes, the crossing repair's contact watch
+(``corners`` (2, MAX_SIDES), one cell's corners; ``contact_travel``, how far any vertex can
+have moved since the work space was fresh; ``contact_due`` (nc), the travel at which each cell
+is tested next: zeros test every cell), and ``half_force`` (2 nj, 2), each junction's push on
 each of its ends, which the threaded passes gather per vertex, and the per-chunk T1 candidate
 lists of the threaded scan."""
 
@@ -86,7 +88,7 @@ def allocate_work(nv: int, nj: int, nc: int, threaded: bool = False) -> Work:
         k_pos=np.empty((MAX_STAGES, nv, 2)), k_tension=np.empty((MAX_STAGES, nj)),
         chunk_candidates=np.empty(nj * t, np.int64),
         chunk_counts=np.empty(MAX_CHUNKS * t, np.int64),
-        corners=np.empty((2, MAX_SIDES)),
+        corners=np.empty((2, MAX_SIDES)), contact_due=np.empty(nc), contact_travel=np.empty(1),
     )
     reset_work(work)  # the one place that says what a fresh work space holds
     return work
@@ -221,7 +223,8 @@ def t1_phase(tissue, geom, work, params, flags, chunks):
             if status != OK:
                 geom.diag[0] = status
                 return status
-        if params[CROSSINGS] == REPAIR and contact(tissue, geom, work, params, flags) < 0:
+        if params[CROSSINGS] == REPAIR and \
+                contact(tissue, geom, work, params, flags, first_event) < 0:
             return BAD_EDGE
     return OK
 

@@ -46,31 +46,48 @@ def cell_corners(cell_edges, sides, edge, c, xy):
 
 
 @kernel
-def star_simple(xy, n):
-    """True if the polygon ``xy[:, :n]`` is star-shaped about the mean of its corners: seen from
-    there every side turns counter-clockwise (by less than half a turn) and the sides go once
-    round (one upward crossing of the horizontal through the mean). Such a polygon is simple.
-    False says nothing (``first_crossing`` decides)."""
+def star_slack(xy, n):
+    """How far every corner of the polygon ``xy[:, :n]`` may move with the polygon staying
+    star-shaped about the mean of its corners as they are now (so simple), or -1 if it is not
+    star-shaped about it. Star-shaped: seen from the mean every side turns counter-clockwise
+    (by less than half a turn) and the sides go once round (one upward crossing of the
+    horizontal through the mean).
+
+    Side i seen from the mean m spans ``cross_i = (p_i - m) x (p_i+1 - m) > 0``; moving each
+    corner by at most d changes it by at most ``2 R d + d^2`` (R: the farthest corner from m),
+    so every side keeps turning counter-clockwise, and the winding number stays one, while
+    ``d < sqrt(R^2 + C) - R``, C the smallest ``cross_i``."""
     mx = 0.0
     my = 0.0
     for i in range(n):
         mx += xy[0, i]
         my += xy[1, i]
-    mx /= n
-    my /= n
+    inv = 1.0 / n
+    mx *= inv
+    my *= inv
     ax = xy[0, n - 1] - mx
     ay = xy[1, n - 1] - my
+    r2 = ax * ax + ay * ay
+    smallest = np.inf
     ups = 0
     for i in range(n):
         bx = xy[0, i] - mx
         by = xy[1, i] - my
-        if not ax * by - ay * bx > 0.0:
-            return False
-        if ay <= 0.0 < by:
-            ups += 1
+        smallest = min(smallest, ax * by - ay * bx)
+        ups += (ay <= 0.0) & (by > 0.0)
+        r2 = max(r2, bx * bx + by * by)
         ax = bx
         ay = by
-    return ups == 1
+    if not (smallest > 0.0 and ups == 1):
+        return -1.0
+    return smallest / (np.sqrt(r2 + smallest) + np.sqrt(r2))
+
+
+@kernel
+def star_simple(xy, n):
+    """True if the polygon ``xy[:, :n]`` is star-shaped about the mean of its corners
+    (``star_slack``), so simple. False says nothing (``first_crossing`` decides)."""
+    return star_slack(xy, n) > 0.0
 
 
 @kernel
