@@ -52,7 +52,6 @@ import argparse
 import json
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -245,39 +244,20 @@ def one_run(job, pattern_name, seed):
     return row
 
 
-def done_runs(path):
-    if not path.exists():
-        return set()
-    return {(r["pattern"], r["seed"]) for r in map(json.loads, path.read_text().splitlines())}
-
-
 def run_jobs(jobs, out, workers=1, seeds=None, patterns=None):
     """Run what is missing of ``jobs`` into ``out/JOB.jsonl`` (one line per finished run)."""
+    from vertex_env.jobs import done_keys, run_rows
+
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     todo = []
     for job in jobs:
         spec = JOBS[job]
-        done = done_runs(out / f"{job}.jsonl")
+        done = done_keys(out / f"{job}.jsonl", lambda r: (r["pattern"], r["seed"]))
         todo += [(job, p, s) for s in spec["seeds"] if seeds is None or s in seeds
                  for p in spec["patterns"] if (patterns is None or p in patterns)
                  and (p, s) not in done]
-    if workers > 1:
-        pool = ProcessPoolExecutor(workers)
-        results = (f.result() for f in as_completed([pool.submit(one_run, *t) for t in todo]))
-    else:  # in this process (no pickling: the script also runs as a loaded module)
-        pool = None
-        results = (one_run(*t) for t in todo)
-    try:
-        for row in results:
-            with (out / f"{row['job']}.jsonl").open("a") as fh:
-                fh.write(json.dumps(row, separators=(",", ":")) + "\n")
-            print(json.dumps({k: row[k] for k in ("job", "pattern", "seed", "reached", "stopped",
-                                                  "cpu_s")}), flush=True)
-    finally:
-        if pool is not None:
-            pool.shutdown()
-    return len(todo)
+    return run_rows(one_run, todo, lambda row: out / f"{row['job']}.jsonl",
+                    ("job", "pattern", "seed", "reached", "stopped", "cpu_s"), workers)
 
 
 # ----------------------------------------------------------------------------- analysis

@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -103,12 +102,6 @@ def one_run(job, policy, seed, out):
                 cpu_s=round(time.process_time() - start, 1))
 
 
-def done_runs(path):
-    if not path.exists():
-        return set()
-    return {(r["policy"], r["seed"]) for r in map(json.loads, path.read_text().splitlines())}
-
-
 def report(out):
     from scipy import stats
 
@@ -168,23 +161,14 @@ def main(argv=None):
     if args.seeds:
         lo, hi = map(int, args.seeds.split("-"))
         seeds = [s for s in seeds if lo <= s <= hi]
-    path = out / f"{args.job}.jsonl"
-    todo = [(p, s) for s in seeds for p in spec["policies"] if (p, s) not in done_runs(path)]
-    if args.workers > 1:
-        pool = ProcessPoolExecutor(args.workers)
-        results = (f.result() for f in [pool.submit(one_run, args.job, p, s, str(out))
-                                        for p, s in todo])
-    else:  # in this process (no pickling: the script also runs as a loaded module)
-        pool = None
-        results = (one_run(args.job, p, s, str(out)) for p, s in todo)
-    for row in results:
-        with path.open("a") as fh:
-            fh.write(json.dumps(row) + "\n")
-        print(json.dumps({k: row[k] for k in ("policy", "seed", "reached", "reason",
-                                              "repairs", "contacts", "cpu_s")}), flush=True)
-    if pool is not None:
-        pool.shutdown()
+    from vertex_env.jobs import done_keys, run_rows
 
+    path = out / f"{args.job}.jsonl"
+    done = done_keys(path, lambda r: (r["policy"], r["seed"]))
+    todo = [(args.job, p, s, str(out)) for s in seeds for p in spec["policies"]
+            if (p, s) not in done]
+    run_rows(one_run, todo, lambda row: path,
+             ("policy", "seed", "reached", "reason", "repairs", "contacts", "cpu_s"), args.workers)
 
 if __name__ == "__main__":
     main()

@@ -64,7 +64,6 @@ import json
 import math
 import time
 import warnings
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -128,36 +127,16 @@ def _key(p0, zeta, seed):
     return round(float(p0), 6), round(float(zeta), 6), int(seed)
 
 
-def done_runs(path):
-    if not path.exists():
-        return set()
-    return {_key(r["p0"], r["zeta"], r["seed"]) for r in map(json.loads,
-                                                            path.read_text().splitlines())}
-
-
 def run_job(job, out, workers=1, seeds=None):
+    from vertex_env.jobs import done_keys, run_rows
+
     spec = JOBS[job]
     path = Path(out) / f"{job}.jsonl"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    done = done_runs(path)
+    done = done_keys(path, lambda r: _key(r["p0"], r["zeta"], r["seed"]))
     todo = [(job, p0, z, s) for p0 in spec["p0"] for z in spec["zeta"] for s in spec["seeds"]
             if (seeds is None or s in seeds) and _key(p0, z, s) not in done]
-    if workers > 1:
-        pool = ProcessPoolExecutor(workers)
-        results = (f.result() for f in as_completed([pool.submit(one_run, *a) for a in todo]))
-    else:  # in this process (no pickling: the script also runs as a loaded module)
-        pool = None
-        results = (one_run(*a) for a in todo)
-    try:
-        for row in results:
-            with path.open("a") as fh:
-                fh.write(json.dumps(row) + "\n")
-            print(json.dumps({k: row[k] for k in ("job", "p0", "zeta", "seed", "reached",
-                                                  "reason", "t1", "cpu_s")}), flush=True)
-    finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
-    return len(todo)
+    return run_rows(one_run, todo, lambda row: path,
+                    ("job", "p0", "zeta", "seed", "reached", "reason", "t1", "cpu_s"), workers)
 
 
 # --------------------------------------------------------------------------- analysis

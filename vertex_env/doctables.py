@@ -8,8 +8,9 @@ sits between two marker comments::
     <!-- /table:NAME -->
 
 and ``NAME`` is one of ``TABLES`` below, each a function of the repository's committed data:
-the models' ``evaluation/bank<k>/evaluation.json``, ``docs/bench/sizes.csv``, and the
-reproduction's claims tables ``docs/figures/paper/claims.md`` and ``docs/figures/claims.md``.
+the models' ``evaluation/bank<k>/evaluation.json``, ``docs/bench/sizes.csv``, the
+reproduction's claims tables ``docs/figures/paper/claims.md`` and ``docs/figures/claims.md``,
+and the runs of the measurement scripts under ``docs/data/`` (tables the scripts build).
 Nothing is simulated or trained here: the data are read with ``json`` and ``csv``, and the
 intervals are computed with ``vertex_env.stats``, as the evaluation harness computed them.
 
@@ -252,24 +253,30 @@ REPAIR_JOBS = {  # scripts/crossing_repair.py's jobs, as the docs name them
 
 
 def repair_runs(root=ROOT) -> str:
-    """The runs of ``scripts/crossing_repair.py`` (``docs/data/crossing_repair/*.jsonl``): per
-    job and policy, how many reached their end, the repairs among the T1s, and where the others
-    stopped."""
-    lines = ["| scene | policy | runs | reached the end | repairs / T1s | stops (t) |",
-             "|---|---|---:|---:|---|---|"]
+    """The runs of ``scripts/crossing_repair.py`` (``docs/data/crossing_repair/*.jsonl``, and the
+    runs of the repair before its contact in ``no_contact/``): per job and policy, how many
+    reached their end, the repairs among the T1s, the contacts, and where the others stopped."""
+    lines = ["| scene | policy | runs | reached the end | repairs / T1s | contacts | stops (t) |",
+             "|---|---|---:|---:|---|---:|---|"]
     folder = Path(root) / "docs" / "data" / "crossing_repair"
     for job, label in REPAIR_JOBS.items():
-        path = folder / f"{job}.jsonl"
-        if not path.exists():
-            continue
-        rows = _jsonl(path)
-        for policy in sorted({r["policy"] for r in rows}, reverse=True):
-            of = [r for r in rows if r["policy"] == policy]
-            stops = sorted(r["reached"] for r in of if r["reason"] != "ok")
-            lines.append(f"| {label} | `{policy}` | {len(of)} | "
-                         f"{sum(r['reason'] == 'ok' for r in of)} | "
-                         f"{sum(r['repairs'] for r in of):,} / {sum(r['t1'] for r in of):,} | "
-                         f"{', '.join(f'{t:.0f}' for t in stops) or '-'} |")
+        for sub, version in (("", ""), ("no_contact", ", no contact")):
+            path = folder / sub / f"{job}.jsonl"
+            if not path.exists():
+                continue
+            rows = _jsonl(path)
+            for policy in sorted({r["policy"] for r in rows}, reverse=True):
+                if version and policy != "repair":
+                    continue  # the other policies have no contact: their runs are the same
+                of = [r for r in rows if r["policy"] == policy]
+                stops = sorted(r["reached"] for r in of if r["reason"] != "ok")
+                contacts = (f"{sum(r['contacts'] for r in of):,}" if policy == "repair" and
+                            not version else "-")
+                lines.append(
+                    f"| {label} | `{policy}`{version if policy == 'repair' else ''} | {len(of)} | "
+                    f"{sum(r['reason'] == 'ok' for r in of)} | "
+                    f"{sum(r['repairs'] for r in of):,} / {sum(r['t1'] for r in of):,} | "
+                    f"{contacts} | {', '.join(f'{t:.0f}' for t in stops) or '-'} |")
     return "\n".join(lines)
 
 
@@ -300,6 +307,24 @@ def extensile_limits(root=ROOT) -> str:
     return "\n".join(lines)
 
 
+def _script(root, name):
+    """``scripts/<name>.py`` of the repository as a module: the measurement scripts own the
+    tables of their runs (``authority``, ``zeta_c_order``)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(f"_doctables_{name}",
+                                                  Path(root) / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _script_table(script, function, data, *args):
+    """A table that ``scripts/<script>.py``'s ``function`` builds from ``docs/data/<data>``."""
+    return lambda root, here: getattr(_script(root, script), function)(
+        Path(root) / "docs" / "data" / data, *args).strip()
+
+
 def _card_tables():
     """A model card shows its test bank and the next bank in full; a route read on more banks
     also gets one row per bank (``banks.<task>.<route>``)."""
@@ -322,6 +347,13 @@ TABLES = {
     "claims.quick": lambda root, here: claims_summary(root, "docs/figures/claims.md"),
     "repair.runs": lambda root, here: repair_runs(root),
     "extensile.limits": lambda root, here: extensile_limits(root),
+    "authority.coarsening": _script_table("authority", "coarsening_table", "authority"),
+    "authority.order": _script_table("authority", "order_table", "authority"),
+    "authority.placement": _script_table("authority", "placement_table", "authority"),
+    "authority.carry": _script_table("authority", "carry_table", "authority"),
+    "authority.events": _script_table("authority", "events_table", "authority"),
+    "zetac.order": _script_table("zeta_c_order", "onset_table", "zeta_c"),
+    "zetac.claims": _script_table("zeta_c_order", "claims_rows", "zeta_c"),
     **_card_tables(),
 }
 

@@ -78,8 +78,12 @@ class Scene:
             junction longer than ``l0`` (up to ``30 l0``) that has turned inside out and is
             the shortest at its folded end: merged at once, held, and resolved at ``1.5 l0``
             so it is not merged again at once (``t1.repair_inversions``); logged and counted
-            (``Simulation.repair_events``; docs/guarantees.md has the measured rates). Then
-            it checks like ``"raise"``. ``"raise"`` (the paper's rule and nothing
+            (``Simulation.repair_events``). A cell whose sides cross with no junction to
+            collapse (a corner closing through zero angle, a cell pinched at a neck) gets a
+            contact after the T1 phase: the end point that passed least far behind the other
+            side is put back onto its line (``vertex_env.contact``, up to 15 l0 deep; logged
+            as ``Simulation.contact_events``). Then it checks like ``"raise"``
+            (docs/model.md has the measured rates). ``"raise"`` (the paper's rule and nothing
             more): at the end of every compiled call (each ``run``/``step``, and every
             ``Simulation.chunk_steps`` steps) a crossing stops the run with
             ``NumericalInstabilityError`` naming the cells; set A at 32x32 stopped so in 4 of

@@ -101,3 +101,22 @@ def test_star_and_first_crossing_on_three_polygons():
     assert not star_simple(xy, n) and first_crossing(xy, n) == (0, 2)
     xy, n = _polygon(square[::-1])  # clockwise: not a cell, and no star either
     assert not star_simple(xy, n)
+
+
+def test_the_watch_changes_no_result():
+    """The contact tests a cell again only when its corners may have moved by its slack
+    (``contact.apply``). With the watch off (a travel of NaN: every cell tested every step) a
+    run through a burst of contacts is bit-identical. The scene: twice the paper's activity
+    after a warm-up (24x24, dt 0.01, seed 0), where contacts start near t = 340."""
+    sim = Simulation(Scene(nx=24, ny=24, dt=0.01, seed=0))
+    sim.run(300.0)
+    sim.set_zeta(-0.36)
+    sim.run(40.0)
+    watched, every = sim.copy(), sim.copy()
+    every._work.contact_travel[0] = np.nan
+    watched.run(10.0)
+    every.run(10.0)
+    assert watched.contact_count - sim.contact_count > 100
+    assert every.contact_count == watched.contact_count
+    assert np.array_equal(every.vertices, watched.vertices)
+    assert np.array_equal(every.tensions, watched.tensions)
