@@ -352,35 +352,41 @@ def test_store_waits_for_another_processs_lock(tmp_path):
         assert f.attrs["written"] == 1
 
 
-def _strong(t_end, **scene):
-    """8x8, p0 = 3.2, seed 1: at zeta = -0.8 a cell crosses itself at t = 20 that the
-    crossing repair does not undo; at zeta = -0.5 none to t = 30."""
+def _strong(t_end, x_crossings=None, **scene):
+    """8x8, p0 = 3.2, seed 1: at zeta = -0.8 (X) cells cross themselves; at zeta = -0.5 (Y)
+    none to t = 30. ``x_crossings``: X's own policy (the default repair's contact undoes its
+    crossings: 182 contacts to t = 30)."""
     runs = tuple(spec.make_run(label, 1, nx=8, ny=8, p0=3.2, zeta=zeta, t_end=t_end,
-                               per_decade=6, **scene)
-                 for label, zeta in (("X", -0.8), ("Y", -0.5)))
+                               per_decade=6, **scene, **extra)
+                 for label, zeta, extra in (
+                     ("X", -0.8, {} if x_crossings is None else {"crossings": x_crossings}),
+                     ("Y", -0.5, {})))
     return spec.RunSet("dynamics", "dynamics", runs)
 
 
 def test_a_run_that_stops_on_a_crossing_is_stored_as_stopped(client, tmp_path):
-    """Under the scene's own policy (the repair), a crossing it leaves stops the run: stored
-    with status "failed", how far it got (steps, its last record) and why (error); counted in
-    the captions; done for --resume, also to a later end time, while the other run extends."""
+    """Under the run's own policy (here "raise", which leaves every crossing), a crossing stops
+    the run: stored with status "failed", how far it got (steps, its last record) and why
+    (error); counted in the captions; done for --resume, also to a later end time, while the
+    other run extends."""
     path = tmp_path / "stopped.h5"
-    first = run_ensemble(_strong(30.0), path, client, resume=False, progress=False)
+    first = run_ensemble(_strong(30.0, "raise"), path, client, resume=False, progress=False)
     assert first["failed"] == ["X_s1"] and not first["errors"]
     with h5py.File(path, "r") as f:
         x, y = f["runs/X_s1"], f["runs/Y_s1"]
-        assert json.loads(x.attrs["scene"])["crossings"] == vertex_env.Scene().crossings
+        assert json.loads(x.attrs["scene"])["crossings"] == "raise"
+        assert json.loads(y.attrs["scene"])["crossings"] == vertex_env.Scene().crossings
         assert x.attrs["status"] == "failed" and x.attrs["complete"]
-        assert x.attrs["steps"] == 2000 and x.attrs["t_end"] == 30.0
-        assert x["records/time"][-1] == pytest.approx(20.0)
-        assert "step 2000 (t = 20)" in x.attrs["error"] and "crosses itself" in x.attrs["error"]
+        assert x.attrs["steps"] == 1200 and x.attrs["t_end"] == 30.0
+        assert x["records/time"][-1] == pytest.approx(12.0)
+        assert "step 1200 (t = 12)" in x.attrs["error"] and "crosses itself" in x.attrs["error"]
         assert y.attrs["status"] == "complete" and y["records/time"][-1] == pytest.approx(30.0)
         assert not {"crossed_stretches", "crossed_time", "crossing_grace"} & set(x.attrs)
-    assert "2 runs (1 stopped early on a crossing) to t = 30;" in figures.caption_line(path)
-    again = run_ensemble(_strong(30.0), path, client, resume=True, progress=False)
+    assert ("2 runs (1 stopped early on a crossing; 1 under crossings='raise', not the default "
+            "'repair') to t = 30;") in figures.caption_line(path)
+    again = run_ensemble(_strong(30.0, "raise"), path, client, resume=True, progress=False)
     assert again["ran"] == [] and again["skipped"] == ["X_s1", "Y_s1"]
-    longer = run_ensemble(_strong(40.0), path, client, resume=True, progress=False)
+    longer = run_ensemble(_strong(40.0, "raise"), path, client, resume=True, progress=False)
     assert longer["extended"] == ["Y_s1"] and longer["skipped"] == ["X_s1"]
 
 
