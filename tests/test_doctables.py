@@ -25,8 +25,9 @@ def test_every_table_is_used_and_every_document_has_one():
 
 
 def _copy(tmp_path):
-    """The documents and the data their tables read, in a scratch repository."""
-    for rel in ["README.md", "docs", "models"]:
+    """The documents, the data their tables read and the scripts that build some of them, in a
+    scratch repository."""
+    for rel in ["README.md", "docs", "models", "scripts"]:
         src = ROOT / rel
         if src.is_dir():
             shutil.copytree(src, tmp_path / rel,

@@ -11,13 +11,16 @@ undoes that; an inelastic contact does.
 table. A cell that is star-shaped about the mean of its corners (``mesh.simplicity``: one pass
 over its corners, which every convex cell passes) is simple, and stays so until its corners
 may have moved by its slack: it is watched, not tested, until then (``apply``). A cell that
-is not gets the exact pair test. Where
-two sides cross, of the end points that lie behind the other side (to its right, within its
-length) the one that passed least far is put back onto that side's line, ``CONTACT_MARGIN``
-l0 inside. The moved vertex's junctions and cells are refreshed, and those cells are queued to
-be tested again (a moved vertex can make a neighbour cross), as far as the queue holds (one
-entry per junction slot), at most ``MAX_TRIES`` contacts a visit. A crossing deeper than
-``CONTACT_REACH`` l0 is left alone: the end-of-call check still stops the run on it.
+is not gets the exact pair test. Where two sides cross, of the end points that lie behind the
+other side (to its right, within its length) the one that passed least far is put back onto
+that side's line, ``CONTACT_MARGIN`` l0 inside. The moved vertex's junctions and cells are
+refreshed, and those cells are queued to be tested again (a moved vertex can make a neighbour
+cross), as far as the queue holds (one entry per junction slot), at most ``MAX_TRIES``
+contacts a visit. A crossing deeper than
+``CONTACT_REACH`` l0 is left alone: the end-of-call check still stops the run on it. Known
+limit: a vertex at the end of a junction about l' long can be caught between three sides, each
+push out of one putting it behind another, until the queue is full (the stops at zeta = -0.36,
+docs/model.md).
 
 A state with no crossing is never changed, so runs without crossings are bit-identical with
 and without the contact. Each contact is logged as ``EVENT_CONTACT`` (time, vertex, the cells
@@ -43,7 +46,7 @@ MAX_TRIES = 8
 @kernel
 def behind(xy, n, side, corner, best_depth):
     """Depth of ``corner`` behind ``side`` (to its right, projecting within its length), or
-    ``best_depth`` if it is not behind it or not deeper than that. Also the side's unit left
+    ``best_depth`` if it is not behind it or not shallower than that. Also the side's unit left
     normal."""
     a = side
     b = side + 1 if side + 1 < n else 0
