@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import json
 import posixpath
 import re
@@ -307,9 +308,10 @@ def extensile_limits(root=ROOT) -> str:
     return "\n".join(lines)
 
 
+@functools.lru_cache(maxsize=None)
 def _script(root, name):
-    """``scripts/<name>.py`` of the repository as a module: the measurement scripts own the
-    tables of their runs (``authority``, ``zeta_c_order``)."""
+    """``scripts/<name>.py`` of the repository as a module, loaded once per root: the
+    measurement scripts own the tables of their runs (``authority``, ``zeta_c_order``)."""
     import importlib.util
 
     spec = importlib.util.spec_from_file_location(f"_doctables_{name}",
@@ -321,7 +323,7 @@ def _script(root, name):
 
 def _script_table(script, function, data, *args):
     """A table that ``scripts/<script>.py``'s ``function`` builds from ``docs/data/<data>``."""
-    return lambda root, here: getattr(_script(root, script), function)(
+    return lambda root, here: getattr(_script(str(root), script), function)(
         Path(root) / "docs" / "data" / data, *args).strip()
 
 

@@ -89,7 +89,7 @@ def _polygon(points):
     return xy, len(points)
 
 
-def test_star_and_first_crossing_on_three_polygons():
+def test_star_and_first_crossing_on_four_polygons():
     square = [(0, 0), (1, 0), (1, 1), (0, 1)]
     notch = [(0, 0), (2, 0), (2, 2), (1, 1.7), (0, 2)]  # reflex at (1, 1.7), star from its mean
     bowtie = [(0, 0), (1, 1), (1, 0), (0, 1)]  # sides 0 and 2 cross
