@@ -69,3 +69,38 @@ def test_the_finder_keeps_no_state(tissues):
     find_near(sim, (9.0, 1.0), 6.0)
     again = find_near(sim, (3.0, 4.0), 4.0)
     np.testing.assert_array_equal(first, again)
+
+
+@pytest.mark.parametrize("flat", [False, True])
+def test_the_observation_holds_the_defects_near_the_target(flat):
+    # the table of the observation is the window finder's, nearest first; it was empty (all
+    # zeros) in every Dict observation until the row count stopped being read from the order
+    # of the two slices in the buffer
+    from vertex_env.envs import DefectPlacementEnv
+
+    env = DefectPlacementEnv(nx=12, ny=12, warmup=20.0, bank_size=2, control_interval=1.0,
+                             flat=flat, finder_radius=6.0)
+    obs, info = env.reset(seed=3)
+    lay = env.flat_layout if flat else None
+
+    def field(key):
+        if lay is None:
+            return np.asarray(obs[key])
+        where, shape = lay[key]
+        return np.asarray(obs)[where].reshape(shape)
+
+    for _ in range(3):
+        obs, _, _, _, info = env.step(env.action_space.sample() * 0)
+        sim = env.engine.sims[0]
+        target = info["target"]
+        ref = find_near(sim, target, 6.0)
+        mask, table = field("defect_mask"), field("defects")
+        n = min(len(ref), len(mask))
+        assert n > 0 and mask[:n].all() and not mask[n:].any()
+        d = np.hypot(*[(ref[k] - target[i] + sim.box[i] / 2) % sim.box[i] - sim.box[i] / 2
+                       for i, k in enumerate(("x", "y"))])
+        near = np.sort(d)[:n]
+        got = np.hypot(*[(table[:n, 1 + i] * sim.box[i] - target[i] + sim.box[i] / 2)
+                         % sim.box[i] - sim.box[i] / 2 for i in range(2)])
+        np.testing.assert_allclose(got, near, atol=1e-5)
+        assert sorted(table[:n, 0]) == sorted(ref["charge"][np.argsort(d)[:n]])

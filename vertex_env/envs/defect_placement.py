@@ -137,7 +137,8 @@ class DefectPlacementEnv(VertexEnv):
         kernel = F.placement_batch if (engine.num > 1 and stepped) else F.placement_list
         kernel(tissues, geoms, active, targets, float(engine.cfg["finder_radius"]), kind,
                float(engine.cfg["target_sigma"]), weights, True, True,
-               lay["defects"][0].start, lay["defect_mask"][0].start, engine.obs, engine.terms,
+               lay["defects"][0].start, lay["defect_mask"][0].start, lay["defect_mask"][1][0],
+               engine.obs, engine.terms,
                fs.found, fs.scratch_i, fs.scratch_f, fs.q2, fs.x, fs.y, fs.align, fs.core)
         if fs.found[replicas, 2].any():
             import warnings

@@ -378,14 +378,14 @@ def local_defects(he_origin, he_prev, he_cell, vertex_he, pos, box, cell_edges, 
 
 @kernel
 def placement(tissue, geom, mode, target, radius, kind, sigma, weight, absorb_fringes,
-              join_stragglers, o_defects, o_mask, obs, terms, found, scratch_i, scratch_f,
+              join_stragglers, o_defects, o_mask, rows, obs, terms, found, scratch_i, scratch_f,
               out_q2, out_x, out_y, out_align, out_core):
     """DefectPlacement's part of a measurement, for one replica: the defects near the target
     (``local_defects``), the distance to the nearest +1 of ``kind`` (0 any, 1 vortex, 2 aster)
     into ``found[0]`` (inf if none), the number of defects into ``found[1]``, their table into
-    the observation (``o_defects``, ``o_mask`` offsets; nearest to the target first, ties by
-    charge, highest first) and, after a step (``mode`` 1), the placement term
-    ``weight * exp(-d^2 / 2 sigma^2)`` into ``terms[0]``."""
+    the observation (``rows`` rows at offsets ``o_defects`` and ``o_mask``, in either order in
+    the buffer; nearest to the target first, ties by charge, highest first) and, after a step
+    (``mode`` 1), the placement term ``weight * exp(-d^2 / 2 sigma^2)`` into ``terms[0]``."""
     lx = tissue.box[0]
     ly = tissue.box[1]
     tx = target[0]
@@ -423,8 +423,6 @@ def placement(tissue, geom, mode, target, radius, kind, sigma, weight, absorb_fr
     found[0] = best
     found[1] = n
     if o_defects >= 0:
-        rows = o_mask - o_defects
-        rows //= 4
         for r in range(rows):
             obs[o_mask + r] = 0.0
             for c in range(4):
@@ -444,20 +442,20 @@ def placement(tissue, geom, mode, target, radius, kind, sigma, weight, absorb_fr
 
 @kernel
 def placement_list(tissues, geoms, active, targets, radius, kind, sigma, weights,
-                   absorb_fringes, join_stragglers, o_defects, o_mask, obs, terms, found,
+                   absorb_fringes, join_stragglers, o_defects, o_mask, rows, obs, terms, found,
                    scratch_i, scratch_f, out_q2, out_x, out_y, out_align, out_core):
     """``placement`` of every replica with ``active[b]`` != 0, one after another."""
     for b in range(len(tissues)):
         if active[b] != 0:
             placement(tissues[b], geoms[b], active[b], targets[b], radius, kind, sigma,
-                      weights[b], absorb_fringes, join_stragglers, o_defects, o_mask, obs[b],
+                      weights[b], absorb_fringes, join_stragglers, o_defects, o_mask, rows, obs[b],
                       terms[b], found[b], scratch_i[b], scratch_f[b], out_q2[b], out_x[b],
                       out_y[b], out_align[b], out_core[b])
 
 
 @parallel_kernel
 def placement_batch(tissues, geoms, active, targets, radius, kind, sigma, weights,
-                    absorb_fringes, join_stragglers, o_defects, o_mask, obs, terms, found,
+                    absorb_fringes, join_stragglers, o_defects, o_mask, rows, obs, terms, found,
                     scratch_i, scratch_f, out_q2, out_x, out_y, out_align, out_core):
     """``placement_list`` in parallel over replicas."""
     n = np.int64(len(tissues))
@@ -466,7 +464,7 @@ def placement_batch(tissues, geoms, active, targets, radius, kind, sigma, weight
         if active[b] == 0:
             continue
         placement(tissues[b], geoms[b], active[b], targets[b], radius, kind, sigma, weights[b],
-                  absorb_fringes, join_stragglers, o_defects, o_mask, obs[b], terms[b],
+                  absorb_fringes, join_stragglers, o_defects, o_mask, rows, obs[b], terms[b],
                   found[b], scratch_i[b], scratch_f[b], out_q2[b], out_x[b], out_y[b],
                   out_align[b], out_core[b])
 
