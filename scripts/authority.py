@@ -22,7 +22,7 @@ reason, ``reached`` = the last whole unit completed. The target is the box centr
 every seed; the perturbed lattice makes every point alike); distances are minimum-image, in
 cell units sqrt(A0). Records every 10 time units from the pattern's start (t = 0): the +1
 count, the count of all defects, S (``nematic_order``), the global order |<e^{2i psi}>|
-(``reproduce.record.global_orders``), the distance of the nearest +1 to the target (to 0.1)
+(``observables.global_orders``), the distance of the nearest +1 to the target (to 0.1)
 and whether it is within 2 (``NEAR``), for the moving disk the distance of the nearest +1 to
 the disk centre, and the T1s and crossing repairs of each interval. One JSON line per finished
 run in ``DIR/JOB.jsonl``, records stored column-wise (about 30 bytes a record: 9 kB for a
@@ -168,9 +168,8 @@ def _rounded(x, digits):
 
 def observe(sim, target, disk=None):
     """One record: +1 and defect counts, S, |<e^{2i psi}>|, +1 near the target (and disk)."""
-    from vertex_env.observables import defect_table, nematic_order
+    from vertex_env.observables import defect_table, global_orders, nematic_order
     from vertex_env.periodic import distance
-    from vertex_env.reproduce.record import global_orders
 
     table = defect_table(sim)
     plus = table[table["charge"] == 1.0]

@@ -16,7 +16,7 @@ crossing repair, observables recorded at T/2 and T:
 - ``n64``: 64x64 to T = 150, p0 3.2 and 3.8 only, zeta 0 to -0.12 (120 runs).
 
 Per run: the mean elongation kappa, S_kappa = |<kappa e^{2i psi}>| (``observables`` has no
-S_kappa; this is ``reproduce.record.global_orders``, the ``order_kappa`` of the reproduction),
+S_kappa; this is ``observables.global_orders``, the ``order_kappa`` of the reproduction),
 the pair order S, the mean shape index q, the non-hexagonal fraction, the T1 count (at T/2 and
 T), the time of the first T1 (or none), T1 and repair counts, and the reason a run stopped if
 ``NumericalInstabilityError`` (or ``TopologyError`` from the final check) ended it.
@@ -90,8 +90,13 @@ KEYS = ("kappa", "S_kappa", "S", "q", "non_hex", "t1_count")
 
 # --------------------------------------------------------------------------- runs
 def observe(sim):
-    from vertex_env.observables import elongation, mean_shape_index, nematic_order, side_fractions
-    from vertex_env.reproduce.record import global_orders
+    from vertex_env.observables import (
+        elongation,
+        global_orders,
+        mean_shape_index,
+        nematic_order,
+        side_fractions,
+    )
 
     return dict(t=round(sim.t, 6), kappa=float(np.mean(elongation(sim))),
                 S_kappa=global_orders(sim)[0], S=float(nematic_order(sim)),

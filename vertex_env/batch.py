@@ -25,7 +25,8 @@ def advance_batch(tissues, geoms, works, params, flags, active, nsteps, t_end, o
     """Advance every active replica ``b`` up to ``nsteps[b]`` steps; ``out[b] = (status, steps
     committed)``."""
     n = np.int64(len(tissues))
-    for b in prange(n):
+    for i in prange(n):
+        b = np.int64(i)  # prange's index is unsigned: numba warned of an unsafe cast below
         if active[b] == 0:
             out[b, 0] = P.OK
             out[b, 1] = 0

@@ -59,8 +59,7 @@ def run_resumable(scene: Scene, duration: float, checkpoint, every: float = 100.
 
 def chunk_report(sim: Simulation) -> dict:
     """Invariants and observables of the current state, for a long-run log."""
-    from .observables import mean_shape_index, nematic_order, undone_fraction
-    from .reproduce.record import global_orders
+    from .observables import global_orders, mean_shape_index, nematic_order, undone_fraction
 
     geom = sim.geometry()
     box_area = float(sim.box[0] * sim.box[1])

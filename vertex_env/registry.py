@@ -24,6 +24,8 @@ ENV_IDS = {
     "vertex_env/DefectPlacement-v1": ("vertex_env.envs.defect_placement:DefectPlacementEnv", {},
                                       100,
                                       "vertex_env.envs.native_vector:DefectPlacementVectorEnv"),
+    "vertex_env/GlobalOrder-v1": ("vertex_env.envs.global_order:GlobalOrderEnv", {}, 200,
+                                  "vertex_env.envs.native_vector:GlobalOrderVectorEnv"),
     "vertex_env/Disturbance-v1": ("vertex_env.envs.disturbance:DisturbanceEnv", {}, 50,
                                   "vertex_env.envs.native_vector:DisturbanceVectorEnv"),
     "vertex_env/TwoDisturbances-v1": ("vertex_env.envs.disturbance:TwoDisturbancesEnv", {}, 50,

@@ -8,7 +8,8 @@ import vertex_env
 import vertex_env.envs  # noqa: F401  (registers the ids)
 from agents import ConstantZeta, EnvSpec, FeedbackController, RandomZeta, compare, make_policy
 
-SMALL = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5, max_episode_steps=4)
+SMALL = dict(nx=8, ny=8, regions=(4, 4), warmup=5.0, bank_size=4,
+             control_interval=0.5, max_episode_steps=4)
 
 
 def single(env_id="vertex_env/Nematic-v1", **kw):

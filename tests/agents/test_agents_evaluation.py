@@ -11,7 +11,8 @@ import pytest
 from agents import Policy, evaluate
 from agents import evaluation as ev
 
-SMALL = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5, max_episode_steps=3)
+SMALL = dict(nx=8, ny=8, regions=(4, 4), warmup=5.0, bank_size=4,
+             control_interval=0.5, max_episode_steps=3)
 
 
 def test_mean_ci_is_the_student_t_interval():

@@ -6,8 +6,9 @@ import pytest
 from vertex_env.envs import ENV_IDS
 
 IDS = tuple(ENV_IDS)  # every registered id
-# 8 x 8 tissues, a 4-state bank warmed up for 5 time units, half-unit control steps
-SMALL = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5)
+# 8 x 8 tissues in 4 x 4 regions (GlobalOrder-v1 has 12 x 12 by default), a 4-state bank
+# warmed up for 5 time units, half-unit control steps
+SMALL = dict(nx=8, ny=8, regions=(4, 4), warmup=5.0, bank_size=4, control_interval=0.5)
 
 
 def make(env_id="vertex_env/Nematic-v1", **kw):

@@ -58,6 +58,6 @@ def test_the_ids_are_those_of_the_registry():
 
     from vertex_env import registry
 
-    assert IDS == tuple(registry.ENV_IDS) and len(IDS) == 5
+    assert IDS == tuple(registry.ENV_IDS) and len(IDS) == 6
     mine = {k for k in gym.registry if k.startswith("vertex_env/")}
     assert mine == set(IDS)  # nothing registered that the checkers would not see

@@ -12,8 +12,8 @@ from conftest import same
 import vertex_env.envs  # noqa: F401  (registers the ids)
 from vertex_env.envs import ENV_IDS, factory
 
-ACTIVE = dict(nx=8, ny=8, p0=3.6, zeta=-0.3, warmup=2.0, bank_size=2, control_interval=1.0,
-              max_episode_steps=6)
+ACTIVE = dict(nx=8, ny=8, regions=(4, 4), p0=3.6, zeta=-0.3, warmup=2.0, bank_size=2,
+              control_interval=1.0, max_episode_steps=6)
 
 
 def _play(env, seed, marl):

@@ -15,6 +15,7 @@ from vertex_env.marl import (
     VertexParallelEnv,
     defect_placement,
     disturbance,
+    global_order,
     local,
     nematic,
     nematic_directed,
@@ -24,7 +25,8 @@ from vertex_env.periodic import minimum_image
 
 TASKS = ("vertex_env/Nematic-v1", "vertex_env/NematicDirected-v1",
          "vertex_env/DefectPlacement-v1")
-SMALL = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5, max_episode_steps=4)
+SMALL = dict(nx=8, ny=8, regions=(4, 4), warmup=5.0, bank_size=4,
+             control_interval=0.5, max_episode_steps=4)
 
 
 def make(task="vertex_env/Nematic-v1", **kw):
@@ -64,6 +66,7 @@ def test_task_modules_and_reexports():
     assert vertex_env.env is vertex_env.marl.env
     modules = {nematic: "vertex_env/Nematic-v1", nematic_directed: "vertex_env/NematicDirected-v1",
                defect_placement: "vertex_env/DefectPlacement-v1",
+               global_order: "vertex_env/GlobalOrder-v1",
                disturbance: "vertex_env/Disturbance-v1",
                two_disturbances: "vertex_env/TwoDisturbances-v1"}
     assert sorted(modules.values()) == sorted(MARL_IDS)

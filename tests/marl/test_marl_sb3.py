@@ -9,8 +9,8 @@ import vertex_env
 from vertex_env.marl.sb3 import AgentVecEnv, JointEnv, from_parallel_env, make_agent_vec_env
 
 STEPS = 3
-SMALL = dict(nx=8, ny=8, warmup=5.0, bank_size=4, control_interval=0.5,
-             max_episode_steps=STEPS)
+SMALL = dict(nx=8, ny=8, regions=(4, 4), warmup=5.0, bank_size=4,
+             control_interval=0.5, max_episode_steps=STEPS)
 N_AGENTS = 16
 
 

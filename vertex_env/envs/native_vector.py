@@ -37,6 +37,7 @@ from .config import ConfigError
 from .defect_placement import DefectPlacementEnv
 from .disturbance import DisturbanceEnv, TwoDisturbancesEnv
 from .engine import StepEngine
+from .global_order import GlobalOrderEnv
 from .nematic import NematicEnv
 
 
@@ -273,6 +274,12 @@ class DefectPlacementVectorEnv(VertexVectorEnv):
     """``vertex_env/DefectPlacement-v1`` as a native vector env."""
 
     env_cls = DefectPlacementEnv
+
+
+class GlobalOrderVectorEnv(VertexVectorEnv):
+    """``vertex_env/GlobalOrder-v1`` as a native vector env."""
+
+    env_cls = GlobalOrderEnv
 
 
 class DisturbanceVectorEnv(VertexVectorEnv):

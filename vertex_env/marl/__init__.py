@@ -7,10 +7,10 @@ PettingZoo's trio (as in Pistonball), for any task id of ``vertex_env.registry.E
 * ``raw_env(...)``: the same as an AEC env, through PettingZoo's ``parallel_to_aec``;
 * ``env(...)``: ``raw_env`` wrapped in PettingZoo's ``OrderEnforcingWrapper`` (use this one).
 
-One module per task (``nematic``, ``nematic_directed``, ``defect_placement``, ``disturbance``,
-``two_disturbances``) holds the same trio with the task fixed; the version is in the task id
-(and in the env's ``metadata["name"]``, ``nematic_v1``). ``vertex_env.parallel_env`` /
-``vertex_env.env`` are these functions.
+One module per task (``nematic``, ``nematic_directed``, ``defect_placement``, ``global_order``,
+``disturbance``, ``two_disturbances``) holds the same trio with the task fixed; the version is
+in the task id (and in the env's ``metadata["name"]``, ``nematic_v1``).
+``vertex_env.parallel_env`` / ``vertex_env.env`` are these functions.
 
 Parameter sharing with stable-baselines3: ``sb3.make_agent_vec_env`` (an SB3 ``VecEnv`` with one
 slot per agent, see ``sb3``).

@@ -28,6 +28,7 @@ from .. import registry
 from ..envs.config import ConfigError, check_bool, check_choice, check_float, check_int
 from ..envs.defect_placement import DefectPlacementEnv
 from ..envs.engine import flat_layout
+from ..envs.global_order import GlobalOrderEnv
 from ..envs.nematic import NematicEnv
 from ..periodic import minimum_image
 from . import local
@@ -90,7 +91,8 @@ class VertexParallelEnv(ParallelEnv):
     adjacent pairs with a cell in the region (NematicDirected: <cos 2(psi - phi)> over its cells),
     ``gain`` its change, ``activity`` = -|zeta_region| / max(|lo|, |hi|); DefectPlacement
     ``placement`` shared, ``stray`` = -sum |q| of the exact charges in the region away from the
-    target, ``activity``; ``failure`` for everyone. ``info[agent]["task_reward"]`` is always the
+    target, ``activity``; GlobalOrder ``shaping`` and ``order`` shared (the potential is the
+    whole tissue's), ``activity``; ``failure`` for everyone. ``info[agent]["task_reward"]`` is always the
     global task reward.
 
     ## Info (per agent)
@@ -358,6 +360,10 @@ class VertexParallelEnv(ParallelEnv):
         if isinstance(self.task, DefectPlacementEnv):
             stray = -w["stray"] * self.task.region_orders()["charge_away"] + 0.0
             return {"placement": np.full(n, info["reward_terms"]["placement"]), "stray": stray,
+                    "activity": activity, "failure": failure}
+        if isinstance(self.task, GlobalOrderEnv):  # a global potential: shared, own activity
+            terms = info["reward_terms"]
+            return {"shaping": np.full(n, terms["shaping"]), "order": np.full(n, terms["order"]),
                     "activity": activity, "failure": failure}
         raise ConfigError(f"reward_mode='local' is not defined for {self.task_name}")
 

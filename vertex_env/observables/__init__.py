@@ -17,7 +17,7 @@ from .defects import (
 from .fields import director_angles
 from .flicker import undone_fraction, undone_mask
 from .msd import MSDRecorder
-from .order import nematic_order
+from .order import global_orders, nematic_order
 from .profiles import DefectProfiles, Profiles, defect_profiles
 from .shape import (
                       elongation,
@@ -31,7 +31,8 @@ from .shape import (
 from .topology import clear_cache, tables_for
 
 __all__ = [
-    "nematic_order", "director_angles", "shape_index", "mean_shape_index", "elongation",
+    "nematic_order", "global_orders", "director_angles", "shape_index", "mean_shape_index",
+    "elongation",
     "sides", "side_fractions", "t1_count", "t1_rate", "defects", "Defect", "defect_table",
     "DEFECT_DTYPE",
     "fine_charges", "ring_charges", "total_charge", "defect_profiles", "DefectProfiles",

@@ -54,3 +54,15 @@ def nematic_order(sim, directors=None) -> float:
     t = sim.tissue
     total, n = _pair_order(t.he_cell, t.junction_alive, _nematic(sim, directors))
     return total / n if n else float("nan")
+
+
+def global_orders(sim) -> tuple:
+    """The global orders of the cell directors: (S_kappa = |<kappa e^{2i psi}>| over all cells,
+    |<e^{2i psi}>| over the cells with a director; NaN if none has one)."""
+    g = sim.geometry()
+    nem = np.asarray(g.director, float)  # (cos 2psi, sin 2psi), (0, 0) without a director
+    kappa = np.asarray(g.elongation, float)
+    weighted = np.mean(kappa[:, None] * nem, axis=0)
+    has = (nem[:, 0] != 0.0) | (nem[:, 1] != 0.0)
+    plain = np.mean(nem[has], axis=0) if has.any() else np.array([np.nan, np.nan])
+    return float(np.hypot(*weighted)), float(np.hypot(*plain))

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..observables import global_orders
 from . import state as run_state
 from .spec import RunSpec
 
@@ -126,17 +127,6 @@ PROFILE_FIELDS = {
 
 
 # --------------------------------------------------------------------------- measurements
-def global_orders(sim) -> tuple:
-    """(|<kappa e^{2i psi}>| over all cells, |<e^{2i psi}>| over the cells with a director)."""
-    g = sim.geometry()
-    nem = np.asarray(g.director, float)  # (cos 2psi, sin 2psi), (0, 0) without a director
-    kappa = np.asarray(g.elongation, float)
-    weighted = np.mean(kappa[:, None] * nem, axis=0)
-    has = (nem[:, 0] != 0.0) | (nem[:, 1] != 0.0)
-    plain = np.mean(nem[has], axis=0) if has.any() else np.array([np.nan, np.nan])
-    return float(np.hypot(*weighted)), float(np.hypot(*plain))
-
-
 def measure(sim, step: int, msd: float, undo_window: float) -> dict:
     """One row of every time series in ``RECORDS`` (but the ``DERIVED`` ones)."""
     from .. import observables as ob
