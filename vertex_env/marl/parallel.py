@@ -92,8 +92,8 @@ class VertexParallelEnv(ParallelEnv):
     ``gain`` its change, ``activity`` = -|zeta_region| / max(|lo|, |hi|); DefectPlacement
     ``placement`` shared, ``stray`` = -sum |q| of the exact charges in the region away from the
     target, ``activity``; GlobalOrder ``shaping`` and ``order`` shared (the potential is the
-    whole tissue's), ``activity``; ``failure`` for everyone. ``info[agent]["task_reward"]`` is always the
-    global task reward.
+    whole tissue's), ``activity``; ``failure`` for everyone. ``info[agent]["task_reward"]`` is
+    always the global task reward.
 
     ## Info (per agent)
 
