@@ -153,12 +153,54 @@ class DisturbanceFeedback(Policy):
         return np.where(self.guarded, self.guard, self.free).astype(np.float32)
 
 
-FEEDBACK = {"DisturbanceFeedback": DisturbanceFeedback}
+def region_distances(spec: EnvSpec, points) -> np.ndarray:
+    """(len(points), ry, rx): minimum-image distance from each point (x, y) to every region
+    centre of the action grid (row 0 at the bottom)."""
+    from vertex_env.marl.local import region_centres
+
+    box = np.asarray(spec.box, float)
+    centres = region_centres(box, spec.regions)  # (n, 2), row-major
+    d = centres[None, :, :] - np.asarray(points, float).reshape(-1, 1, 2)
+    d -= box * np.round(d / box)
+    return np.hypot(d[..., 0], d[..., 1]).reshape((-1, *spec.regions))
+
+
+class PlusCoreFeedback(Policy):
+    """Passivate the +1 defects' cores (GlobalOrder-v1).
+
+    Every step it reads the finder's table of the observation and gives action ``core``
+    (default +1: zeta = 0, passive) to every region whose centre lies within ``radius`` of a
+    +1 defect, and ``background`` (default 0: zeta = -0.18, the paper's) to every other region.
+    A passive core slows the +1 defect's own active flow while the tissue around it keeps
+    coarsening. Its parameters are chosen on validation seeds (``docs/control.md``)."""
+
+    name = "feedback"
+
+    def __init__(self, spec: EnvSpec, radius=3.0, core=1.0, background=0.0):
+        super().__init__(spec)
+        if spec.route != "single":
+            raise ValueError("PlusCoreFeedback reads the whole tissue's defect table: it runs "
+                             "on the single-agent env only")
+        self.radius, self.core, self.background = float(radius), float(core), float(background)
+
+    def act(self, observation):
+        table = self.spec.field(observation, "defects")
+        mask = self.spec.field(observation, "defect_mask") > 0
+        plus = table[mask & (table[:, 0] > 0.5)]
+        out = np.full(self.spec.regions, self.background, np.float32)
+        if len(plus):
+            d = region_distances(self.spec, plus[:, 1:3] * np.asarray(self.spec.box))
+            out[(d <= self.radius).any(axis=0)] = self.core
+        return out
+
+
+FEEDBACK = {"DisturbanceFeedback": DisturbanceFeedback, "PlusCoreFeedback": PlusCoreFeedback}
 
 
 def reference_policies(path) -> dict:
     """``{name: env -> Policy}`` of a task folder's ``references.json`` (``models/<task>/``):
-    ``open_loop`` (a name of ``open_loop_basis()``) and ``feedback`` (``{"class": ...,
+    ``open_loop`` (a name of ``open_loop_basis()``, or any name with its schedule as data in
+    ``open_loop_schedule``) and ``feedback`` (``{"class": ...,
     "params": {...}}``), both chosen on validation seeds; ``{}`` if there is no such file."""
     import json
     from pathlib import Path
@@ -170,7 +212,12 @@ def reference_policies(path) -> dict:
     out = {}
     if "open_loop" in ref:
         name = ref["open_loop"]
-        sched = open_loop_basis()[name]
+        if "open_loop_schedule" in ref:  # stored as data (agents.search)
+            from .search import schedule_from_json
+
+            sched = schedule_from_json(ref["open_loop_schedule"])
+        else:
+            sched = open_loop_basis()[name]
         out[f"best open-loop {name}"] = lambda env: OpenLoop(EnvSpec.of(env), sched, name)
     if "feedback" in ref:
         cls, params = FEEDBACK[ref["feedback"]["class"]], ref["feedback"]["params"]

@@ -18,6 +18,8 @@ interval, ``mean +- t_{0.975, n-1} sd / sqrt(n)``):
 * ``final_distance``: DefectPlacement only: the distance from the target to the nearest +1
   defect after the last step; an episode ending with no +1 defect counts the largest distance
   on the box (half its diagonal) so that the mean stays finite;
+* ``final_order``, ``final_plus``: GlobalOrder only: the global order |<e^{2i psi}>| and the
+  number of +1 defects after the last step;
 * ``failed``: 1 if the episode ended in a numerical failure;
 * ``success``: 1 if the episode succeeded: ``info["is_success"]`` after the last step where the
   task defines it (DefectPlacement), else 1 if it did not fail (Disturbance: the tissue stayed
@@ -39,7 +41,8 @@ from .stats import mean_ci
 
 DEFAULT_ID = "vertex_env/Nematic-v1"
 DEFAULT_SEEDS = tuple(range(1000, 1010))  # away from the training seeds (small integers)
-MEASURES = ("return", "final_S", "final_S_direction", "final_distance", "failed", "success")
+MEASURES = ("return", "final_S", "final_S_direction", "final_distance", "final_order",
+            "final_plus", "failed", "success")
 
 
 # ---------------------------------------------------------------------------- envs
@@ -84,7 +87,10 @@ def run_episode(env, policy: Policy, seed: int) -> dict:
         d = 0.5 * math.hypot(box[0], box[1])
     return {"seed": int(seed), "return": total, "final_S": float(info["S"]),
             "final_S_direction": float(info.get("S_direction", math.nan)),
-            "final_distance": float(d), "failed": float(info["failure"] is not None),
+            "final_distance": float(d),
+            "final_order": float(info.get("global_order", math.nan)),
+            "final_plus": float(info.get("plus_defects", math.nan)),
+            "failed": float(info["failure"] is not None),
             "success": float(info["is_success"] if "is_success" in info
                              else info["failure"] is None),
             "steps": steps}
@@ -109,8 +115,9 @@ def shown_measures(results) -> list:
     cols = ["return", "final_S"]
     if any(math.isfinite(r.summary["final_S_direction"][0]) for r in results):
         cols.append("final_S_direction")
-    if any(math.isfinite(r.summary["final_distance"][0]) for r in results):
-        cols.append("final_distance")
+    for key in ("final_distance", "final_order", "final_plus"):
+        if any(math.isfinite(r.summary[key][0]) for r in results):
+            cols.append(key)
     return cols + ["failed"]
 
 

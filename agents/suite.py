@@ -1,10 +1,15 @@
 """The test of a control task: does state feedback beat every open-loop schedule?
 
     python -m agents.suite --task vertex_env/Disturbance-v1 --out models/disturbance
+    python -m agents.suite --task vertex_env/GlobalOrder-v1 --out models/global_order \
+        --select 2000-2011 --check 2100-2149
 
-1. Selection (bank 1, seeds ``--select`` = 2000-2015): the best open-loop schedule of
-   ``controllers.open_loop_basis()`` (uniform levels and switches to stronger contraction) and the
-   feedback controller's parameters from a small grid, each by mean return.
+1. Selection (bank 1, seeds ``--select`` = 2000-2015): the best open-loop schedule of the
+   task's basis (``controllers.open_loop_basis()``: uniform levels and switches to stronger
+   contraction; GlobalOrder-v1: ``search.global_order_basis``, uniform levels, anneals and
+   passive islands, and then a CMA-ES search over 5-knot schedules started at the best uniform
+   level, ``search.cma_search``) and the feedback controller's parameters from a small grid,
+   each by mean return.
 2. Test of the task (bank 1, seeds ``--check`` = 2100-2149, never used for a choice): the paired
    95% interval of (feedback - best open-loop) per-seed return. The task passes if it lies above
    0. Writes ``references.json`` (the two chosen references, the figures) and ``task_test.csv``
@@ -21,9 +26,12 @@ import itertools
 import json
 from pathlib import Path
 
+from vertex_env.registry import max_episode_steps
+
 from .baselines import EnvSpec
 from .controllers import FEEDBACK, OpenLoop, best_open_loop, open_loop_basis
-from .rollouts import evaluate, parse_seeds
+from .rollouts import evaluate, make_env, parse_seeds
+from .search import Piecewise, cma_search, global_order_basis
 from .stats import paired_differences
 
 VALIDATION_BANK = 1
@@ -38,13 +46,42 @@ FEEDBACK_GRIDS["vertex_env/TwoDisturbances-v1"] = (
                             "unguarded_only": (False, True)})
 # with a drifting patch (env option patch_speed > 0) the guard may also expire
 DRIFT_GRID = {"hold": (4, 8, None)}
+FEEDBACK_GRIDS["vertex_env/GlobalOrder-v1"] = ("PlusCoreFeedback",
+                                               {"radius": (2.0, 3.0, 4.0), "core": (1.0, 0.5)})
+# the open-loop candidates of a task (spec, horizon -> {name: schedule}); default
+# open_loop_basis(); and the CMA-ES search that follows them, where a task has one
+BASES = {"vertex_env/GlobalOrder-v1": global_order_basis}
+SEARCH = {"vertex_env/GlobalOrder-v1": dict(knots=5, popsize=6, generations=6)}
+
+
+def open_loop_selection(task, kw, select, progress=print):
+    """(best name, its schedule, {name: mean return}, CMA-ES history or None) on the
+    selection seeds: the task's basis, then its search (if any) from the best uniform level."""
+    horizon = max_episode_steps(task)
+    env = make_env(task, kw)
+    spec = EnvSpec.of(env)
+    env.close()
+    candidates = BASES[task](spec, horizon) if task in BASES else open_loop_basis()
+    progress(f"{task}: open-loop search over {len(candidates)} schedules on seeds "
+             f"{select.start}-{select.stop - 1}")
+    best, sched, means = best_open_loop(task, kw, select, candidates)
+    history = None
+    if task in SEARCH:
+        uniform = {k: v for k, v in candidates.items()
+                   if isinstance(v, Piecewise) and len(v.actions) == 1}
+        x0 = uniform[max(uniform, key=means.get)].actions[0]
+        found, value, history = cma_search(task, kw, select, horizon, x0=x0, progress=progress,
+                                           **SEARCH[task])
+        name = "cma(" + ",".join(f"{a:+.2f}" for a in found.actions) + ")"
+        means[name] = value
+        if value > means[best]:
+            best, sched = name, found
+    return best, sched, means, history
 
 
 def run(task, out, select, check, progress=print, env_kwargs=None) -> dict:
     kw = {**(env_kwargs or {}), "bank_seed": VALIDATION_BANK}
-    progress(f"{task}: open-loop search over {len(open_loop_basis())} schedules on seeds "
-             f"{select.start}-{select.stop - 1}")
-    best, sched, means = best_open_loop(task, kw, select)
+    best, sched, means, history = open_loop_selection(task, kw, select, progress)
     cls_name, grid = FEEDBACK_GRIDS[task]
     if kw.get("patch_speed", 0) > 0:
         grid = {**grid, **DRIFT_GRID}
@@ -71,6 +108,8 @@ def run(task, out, select, check, progress=print, env_kwargs=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     record = {"task": task, "env_kwargs": env_kwargs or {}, "open_loop": best,
               "feedback": {"class": cls_name, "params": fb_params},
+              **({"open_loop_schedule": sched.to_json()} if hasattr(sched, "to_json") else {}),
+              **({"search": history} if history is not None else {}),
               "selection": {"bank_seed": VALIDATION_BANK, "seeds": [select.start, select.stop - 1],
                             "open_loop_means": means, "feedback_means": fb_means},
               "check": {"bank_seed": VALIDATION_BANK, "seeds": [check.start, check.stop - 1],
@@ -79,11 +118,12 @@ def run(task, out, select, check, progress=print, env_kwargs=None) -> dict:
     (out / "references.json").write_text(json.dumps(record, indent=1))
     with open(out / "task_test.csv", "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["policy", "seed", "return", "failed", "success", "steps"])
+        w.writerow(["policy", "seed", "return", "failed", "success", "steps", "final_order",
+                    "final_plus"])
         for r in res:
             for e in r.episodes:
                 w.writerow([r.policy, e["seed"], e["return"], e["failed"], e["success"],
-                            e["steps"]])
+                            e["steps"], e["final_order"], e["final_plus"]])
     return record
 
 

@@ -1,0 +1,128 @@
+"""Open-loop schedules as data, the open-loop basis of GlobalOrder-v1, and a black-box search
+(CMA-ES, the ``cma`` package) over piecewise-linear schedules.
+
+An open-loop schedule fixes every action at reset: here a function of the step number (and of
+nothing the tissue does). ``Piecewise`` and ``Pattern`` are such functions that can be written
+to and read from JSON (``to_json`` / ``schedule_from_json``), so that a task's best open-loop
+schedule is stored beside its models (``models/<task>/references.json``) and replayed.
+
+* ``Piecewise(actions, horizon)``: one action for every region, linear between ``len(actions)``
+  knots spread evenly over the horizon (two knots: an anneal; one: a constant).
+* ``Pattern(actions)``: the same spatial action array at every step.
+* ``global_order_basis(spec, horizon)``: uniform levels, anneals, and passive islands on a
+  lattice (the open-loop counterpart of passivating the +1 cores).
+* ``cma_search``: CMA-ES over the knots of ``Piecewise`` by mean return on validation seeds.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .baselines import EnvSpec
+from .controllers import OpenLoop, region_distances
+from .rollouts import evaluate, make_env
+
+
+class Piecewise:
+    """Schedule: the action of step ``n`` is linear between knots ``actions`` placed at steps
+    ``0, ..., horizon - 1`` evenly (clipped to [-1, 1]), the same in every region."""
+
+    def __init__(self, actions, horizon):
+        self.actions = np.clip(np.asarray(actions, float).ravel(), -1.0, 1.0)
+        self.horizon = int(horizon)
+        if len(self.actions) == 0 or self.horizon < 1:
+            raise ValueError("Piecewise needs at least one knot and a horizon of 1 step or more")
+        self.steps = np.linspace(0.0, self.horizon - 1.0, len(self.actions))
+
+    def __call__(self, n):
+        if len(self.actions) == 1:
+            return float(self.actions[0])
+        return float(np.interp(n, self.steps, self.actions))
+
+    def to_json(self) -> dict:
+        return {"kind": "piecewise", "actions": self.actions.tolist(), "horizon": self.horizon}
+
+
+class Pattern:
+    """Schedule: the spatial action array ``actions`` (the env's action shape) at every step."""
+
+    def __init__(self, actions):
+        self.actions = np.clip(np.asarray(actions, np.float32), -1.0, 1.0)
+
+    def __call__(self, n):
+        return self.actions
+
+    def to_json(self) -> dict:
+        return {"kind": "pattern", "actions": self.actions.tolist()}
+
+
+def schedule_from_json(data: dict):
+    """The schedule ``to_json`` wrote."""
+    if data["kind"] == "piecewise":
+        return Piecewise(data["actions"], data["horizon"])
+    if data["kind"] == "pattern":
+        return Pattern(data["actions"])
+    raise ValueError(f"unknown schedule kind {data['kind']!r}")
+
+
+def islands(spec: EnvSpec, spacing: float, radius: float, inside=1.0, outside=0.0) -> Pattern:
+    """Regions within ``radius`` of the points of a square lattice of ``spacing`` (from the
+    origin, as many as fit the box evenly) get ``inside`` (+1: passive), the others
+    ``outside`` (0: zeta = -0.18)."""
+    box = np.asarray(spec.box, float)
+    nx, ny = (max(1, int(round(b / spacing))) for b in box)
+    xs, ys = np.meshgrid((np.arange(nx) + 0.5) * box[0] / nx, (np.arange(ny) + 0.5) * box[1] / ny)
+    d = region_distances(spec, np.stack([xs.ravel(), ys.ravel()], axis=1))
+    return Pattern(np.where((d <= radius).any(axis=0), inside, outside))
+
+
+def global_order_basis(spec: EnvSpec, horizon: int) -> dict:
+    """GlobalOrder-v1's open-loop candidates, by name: uniform actions -1 to 1 in steps of 0.25
+    (zeta -0.36 to 0), anneals between -0.5 and 0.5 and between 0 and +-1 (either way), and
+    passive islands of radius 2 and 3 on lattices of spacing 8 and 12 in zeta = -0.18."""
+    out = {f"uniform({a:+.2f})": Piecewise([a], horizon) for a in np.arange(-1.0, 1.01, 0.25)}
+    for a, b in ((-0.5, 0.5), (0.5, -0.5), (0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0)):
+        out[f"anneal({a:+.2f}->{b:+.2f})"] = Piecewise([a, b], horizon)
+    for spacing in (8.0, 12.0):
+        for radius in (2.0, 3.0):
+            out[f"islands(s{spacing:g},r{radius:g})"] = islands(spec, spacing, radius)
+    return out
+
+
+def cma_search(env_id, env_kwargs, seeds, horizon, knots=5, x0=0.0, sigma0=0.3, popsize=6,
+               generations=6, seed=0, progress=None):
+    """CMA-ES (``cma``) over the ``knots`` actions of a ``Piecewise`` schedule, maximising the
+    mean return over ``seeds``; starts at ``x0`` everywhere with step ``sigma0`` (action
+    units), bounds [-1, 1]. Returns ``(best Piecewise, its mean return, history)``, the history
+    one row (generation, best mean so far, the generation's mean) per generation."""
+    import cma
+
+    env = make_env(env_id, env_kwargs)
+    spec = EnvSpec.of(env)
+    cache = {}
+
+    def mean_return(x):
+        key = tuple(np.round(np.clip(x, -1.0, 1.0), 6))
+        if key not in cache:
+            sched = Piecewise(key, horizon)
+            res = evaluate(OpenLoop(spec, sched, "cma"), env_id, seeds=seeds, env=env)
+            cache[key] = res.summary["return"][0]
+        return cache[key]
+
+    es = cma.CMAEvolutionStrategy([float(x0)] * knots, sigma0,
+                                  {"bounds": [-1.0, 1.0], "popsize": popsize, "seed": seed + 1,
+                                   "verbose": -9})
+    history = []
+    try:
+        for g in range(generations):
+            xs = es.ask()
+            values = [mean_return(x) for x in xs]
+            es.tell(xs, [-v for v in values])
+            best = max(cache, key=cache.get)
+            history.append((g, cache[best], float(np.mean(values))))
+            if progress is not None:
+                progress(f"  CMA-ES generation {g}: best {cache[best]:.4f}, "
+                         f"generation mean {np.mean(values):.4f}")
+    finally:
+        env.close()
+    best = max(cache, key=cache.get)
+    return Piecewise(best, horizon), cache[best], history
