@@ -1,0 +1,91 @@
+"""Open-loop schedules as data, the CMA-ES search, and GlobalOrder-v1's feedback controller."""
+import json
+
+import numpy as np
+import pytest
+
+from agents.baselines import EnvSpec
+from agents.controllers import PlusCoreFeedback, reference_policies, region_distances
+from agents.rollouts import make_env
+from agents.search import Pattern, Piecewise, cma_search, islands, schedule_from_json
+
+TASK = "vertex_env/GlobalOrder-v1"
+SMALL = dict(nx=8, ny=8, regions=(4, 4), warmup=5.0, bank_size=4, control_interval=0.5,
+             max_episode_steps=3)
+
+
+def test_piecewise_runs_through_its_knots_and_round_trips():
+    s = Piecewise([-1.0, 0.5, 2.0], horizon=11)  # 2.0 is clipped to 1
+    assert [s(0), s(5), s(10)] == [-1.0, 0.5, 1.0]
+    assert s(2.5) == pytest.approx(-0.25)
+    assert Piecewise([0.25], 7)(6) == 0.25
+    again = schedule_from_json(json.loads(json.dumps(s.to_json())))
+    assert [again(n) for n in range(11)] == [s(n) for n in range(11)]
+    with pytest.raises(ValueError):
+        schedule_from_json({"kind": "spiral"})
+
+
+def test_islands_are_passive_discs_on_a_lattice():
+    env = make_env(TASK, dict(SMALL, nx=12, ny=12, regions=(12, 12)))
+    spec = EnvSpec.of(env)
+    env.close()
+    p = islands(spec, spacing=6.0, radius=1.0)  # 2 x 2 lattice points, each on 4 regions
+    assert p(0).shape == (12, 12) and set(np.unique(p(5))) == {0.0, 1.0}
+    assert int(p(0).sum()) == 4 * 4
+    assert np.array_equal(schedule_from_json(p.to_json())(3), p(0))
+    assert isinstance(schedule_from_json(p.to_json()), Pattern)
+
+
+def test_the_feedback_passivates_exactly_the_regions_near_plus_one_defects():
+    from vertex_env.observables import defect_table
+
+    env = make_env(TASK, dict(SMALL, nx=12, ny=12, warmup=20.0))
+    spec = EnvSpec.of(env)
+    policy = PlusCoreFeedback(spec, radius=2.5, core=1.0, background=-0.5)
+    seen_plus = 0
+    for seed in range(4):
+        obs, _ = env.reset(seed=seed)
+        table = defect_table(env.unwrapped.engine.sims[0])
+        plus = table[table["charge"] == 1.0]
+        seen_plus += len(plus)
+        want = np.full(spec.regions, -0.5, np.float32)
+        if len(plus):
+            d = region_distances(spec, np.stack([plus["x"], plus["y"]], axis=1))
+            want[(d <= 2.5).any(axis=0)] = 1.0
+        np.testing.assert_array_equal(policy.act(obs), want)
+    env.close()
+    assert seen_plus > 0  # the test saw a +1 defect at least once
+
+
+def test_global_order_return_is_the_change_of_the_potential():
+    from vertex_env.observables import global_orders
+
+    env = make_env(TASK, dict(SMALL, max_episode_steps=5))
+    obs, info = env.reset(seed=1)
+    start = global_orders(env.unwrapped.engine.sims[0])[1]
+    total, done = 0.0, False
+    while not done:
+        obs, r, term, trunc, info = env.step(env.action_space.sample())
+        total += r
+        done = term or trunc
+    end = global_orders(env.unwrapped.engine.sims[0])[1]
+    env.close()
+    assert total == pytest.approx(end - start, abs=1e-12)
+    assert info["global_order"] == pytest.approx(end)
+    assert info["is_success"] == (end > 0.5 and info["plus_defects"] <= 1)
+
+
+def test_cma_search_and_the_stored_schedule_replay(tmp_path):
+    best, value, history = cma_search(TASK, SMALL, range(2), horizon=3, knots=2, popsize=3,
+                                      generations=2)
+    assert len(history) == 2 and value >= max(h[2] for h in history) - 1e-12
+    assert len(best.actions) == 2 and np.all(np.abs(best.actions) <= 1.0)
+    ref = {"open_loop": "cma", "open_loop_schedule": best.to_json(),
+           "feedback": {"class": "PlusCoreFeedback", "params": {"radius": 3.0}}}
+    (tmp_path / "references.json").write_text(json.dumps(ref))
+    policies = reference_policies(tmp_path / "references.json")
+    env = make_env(TASK, SMALL)
+    ol = policies["best open-loop cma"](env)
+    acts = [ol.act(None)[0, 0] for _ in range(3)]
+    env.close()
+    assert acts == pytest.approx([best(n) for n in range(3)])
