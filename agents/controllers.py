@@ -66,7 +66,7 @@ def open_loop_basis(levels=(-1.0, -0.5, 0.0, 0.5, 1.0), switch_steps=(5, 10, 15)
     return out
 
 
-def best_open_loop(env_id, env_kwargs, seeds, candidates=None, progress=None):
+def best_open_loop(env_id, env_kwargs, seeds, candidates=None, progress=None, by_index=False):
     """(name, schedule, {name: mean return}) of the candidate (``open_loop_basis()``) with the
     best mean return over ``seeds``: the search is done on validation seeds only."""
     candidates = open_loop_basis() if candidates is None else candidates
@@ -78,7 +78,8 @@ def best_open_loop(env_id, env_kwargs, seeds, candidates=None, progress=None):
         if progress is not None:
             items = progress(items, total=len(candidates))
         for name, sched in items:
-            res = evaluate(OpenLoop(spec, sched, name), env_id, seeds=seeds, env=env)
+            res = evaluate(OpenLoop(spec, sched, name), env_id, seeds=seeds, env=env,
+                           by_index=by_index)
             means[name] = res.summary["return"][0]
     finally:
         env.close()

@@ -72,10 +72,13 @@ def policy_step(env, policy: Policy, obs):
     return np.asarray(act).reshape(-1), obs, float(reward), terminated or truncated, info
 
 
-def run_episode(env, policy: Policy, seed: int) -> dict:
-    """One episode of ``policy`` on ``env`` from ``reset(seed=seed)``; its measures."""
+def run_episode(env, policy: Policy, seed: int, by_index=False) -> dict:
+    """One episode of ``policy`` on ``env`` from ``reset(seed=seed)``; its measures. With
+    ``by_index`` the start state is bank state ``seed`` (``options={"start_index": seed}``):
+    distinct seeds then start from distinct tissues, where seeds drawn from a 64-state bank
+    repeat a state about once in four draws of 16 and fifteen times in 50."""
     policy.reset(seed)
-    obs, info = env.reset(seed=seed)
+    obs, info = env.reset(seed=seed, options={"start_index": int(seed)} if by_index else None)
     total, steps, done = 0.0, 0, False
     while not done:
         _, obs, reward, done, info = policy_step(env, policy, obs)
@@ -122,9 +125,10 @@ def shown_measures(results) -> list:
 
 
 def evaluate(policy, env_id, env_kwargs=None, seeds=DEFAULT_SEEDS, marl=False,
-             marl_kwargs=None, name=None, env=None) -> Result:
+             marl_kwargs=None, name=None, env=None, by_index=False) -> Result:
     """Run ``policy`` (a ``Policy``, a baseline name, or a function ``env -> Policy``) on
-    ``env_id`` once per seed; returns a ``Result``."""
+    ``env_id`` once per seed (``by_index``: seed = bank state, ``run_episode``); returns a
+    ``Result``."""
     own = env is None
     if own:
         env = make_env(env_id, env_kwargs, marl, marl_kwargs)
@@ -133,7 +137,7 @@ def evaluate(policy, env_id, env_kwargs=None, seeds=DEFAULT_SEEDS, marl=False,
             policy = BASELINES[policy](EnvSpec.of(env))
         elif not isinstance(policy, Policy) and callable(policy):
             policy = policy(env)
-        episodes = [run_episode(env, policy, s) for s in seeds]
+        episodes = [run_episode(env, policy, s, by_index) for s in seeds]
     finally:
         if own:
             env.close()

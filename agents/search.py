@@ -89,11 +89,12 @@ def global_order_basis(spec: EnvSpec, horizon: int) -> dict:
 
 
 def cma_search(env_id, env_kwargs, seeds, horizon, knots=5, x0=0.0, sigma0=0.3, popsize=6,
-               generations=6, seed=0, progress=None):
+               generations=6, seed=0, progress=None, by_index=False):
     """CMA-ES (``cma``) over the ``knots`` actions of a ``Piecewise`` schedule, maximising the
-    mean return over ``seeds``; starts at ``x0`` everywhere with step ``sigma0`` (action
-    units), bounds [-1, 1]. Returns ``(best Piecewise, its mean return, history)``, the history
-    one row (generation, best mean so far, the generation's mean) per generation."""
+    mean return over ``seeds`` (``by_index``: bank states, ``rollouts.run_episode``); starts
+    at ``x0`` everywhere with step ``sigma0`` (action units), bounds [-1, 1]. Returns
+    ``(best Piecewise, its mean return, history)``, the history one row (generation, best mean
+    so far, the generation's mean) per generation."""
     import cma
 
     env = make_env(env_id, env_kwargs)
@@ -104,7 +105,8 @@ def cma_search(env_id, env_kwargs, seeds, horizon, knots=5, x0=0.0, sigma0=0.3, 
         key = tuple(np.round(np.clip(x, -1.0, 1.0), 6))
         if key not in cache:
             sched = Piecewise(key, horizon)
-            res = evaluate(OpenLoop(spec, sched, "cma"), env_id, seeds=seeds, env=env)
+            res = evaluate(OpenLoop(spec, sched, "cma"), env_id, seeds=seeds, env=env,
+                           by_index=by_index)
             cache[key] = res.summary["return"][0]
         return cache[key]
 

@@ -2,7 +2,7 @@
 
     python -m agents.suite --task vertex_env/Disturbance-v1 --out models/disturbance
     python -m agents.suite --task vertex_env/GlobalOrder-v1 --out models/global_order \
-        --select 2000-2011 --check 2100-2149
+        --select 0-11 --check 0-49
 
 1. Selection (bank 1, seeds ``--select`` = 2000-2015): the best open-loop schedule of the
    task's basis (``controllers.open_loop_basis()``: uniform levels and switches to stronger
@@ -10,8 +10,10 @@
    passive islands, and then a CMA-ES search over 5-knot schedules started at the best uniform
    level, ``search.cma_search``) and the feedback controller's parameters from a small grid,
    each by mean return.
-2. Test of the task (bank 1, seeds ``--check`` = 2100-2149, never used for a choice): the paired
-   95% interval of (feedback - best open-loop) per-seed return. The task passes if it lies above
+2. Test of the task (bank 1, seeds ``--check`` = 2100-2149, never used for a choice; for a task
+   in ``PROTOCOLS``, seeds are bank states and the check has a bank of its own, bank 3 for
+   GlobalOrder-v1, ``--select 0-11 --check 0-49``): the paired 95% interval of
+   (feedback - best open-loop) per-seed return. The task passes if it lies above
    0. Writes ``references.json`` (the two chosen references, the figures) and ``task_test.csv``
    (per seed) into ``--out``.
 
@@ -52,9 +54,13 @@ FEEDBACK_GRIDS["vertex_env/GlobalOrder-v1"] = ("PlusCoreFeedback",
 # open_loop_basis(); and the CMA-ES search that follows them, where a task has one
 BASES = {"vertex_env/GlobalOrder-v1": global_order_basis}
 SEARCH = {"vertex_env/GlobalOrder-v1": dict(knots=5, popsize=6, generations=6)}
+# how seeds become episodes: a task whose only draw at reset is the start state is run with
+# seed = bank state (``rollouts.run_episode``: distinct seeds, distinct tissues) and checked
+# on a bank of its own, so that no check episode repeats a selection episode
+PROTOCOLS = {"vertex_env/GlobalOrder-v1": dict(by_index=True, check_bank=3)}
 
 
-def open_loop_selection(task, kw, select, progress=print):
+def open_loop_selection(task, kw, select, progress=print, by_index=False):
     """(best name, its schedule, {name: mean return}, CMA-ES history or None) on the
     selection seeds: the task's basis, then its search (if any) from the best uniform level."""
     horizon = max_episode_steps(task)
@@ -64,14 +70,14 @@ def open_loop_selection(task, kw, select, progress=print):
     candidates = BASES[task](spec, horizon) if task in BASES else open_loop_basis()
     progress(f"{task}: open-loop search over {len(candidates)} schedules on seeds "
              f"{select.start}-{select.stop - 1}")
-    best, sched, means = best_open_loop(task, kw, select, candidates)
+    best, sched, means = best_open_loop(task, kw, select, candidates, by_index=by_index)
     history = None
     if task in SEARCH:
         uniform = {k: v for k, v in candidates.items()
                    if isinstance(v, Piecewise) and len(v.actions) == 1}
         x0 = uniform[max(uniform, key=means.get)].actions[0]
         found, value, history = cma_search(task, kw, select, horizon, x0=x0, progress=progress,
-                                           **SEARCH[task])
+                                           by_index=by_index, **SEARCH[task])
         name = "cma(" + ",".join(f"{a:+.2f}" for a in found.actions) + ")"
         means[name] = value
         if value > means[best]:
@@ -79,9 +85,14 @@ def open_loop_selection(task, kw, select, progress=print):
     return best, sched, means, history
 
 
-def run(task, out, select, check, progress=print, env_kwargs=None) -> dict:
+def run(task, out, select, check, progress=print, env_kwargs=None, check_bank=None) -> dict:
+    proto = PROTOCOLS.get(task, {})
+    by_index = proto.get("by_index", False)
+    if check_bank is None:
+        check_bank = proto.get("check_bank", VALIDATION_BANK)
     kw = {**(env_kwargs or {}), "bank_seed": VALIDATION_BANK}
-    best, sched, means, history = open_loop_selection(task, kw, select, progress)
+    kw_check = {**kw, "bank_seed": check_bank}
+    best, sched, means, history = open_loop_selection(task, kw, select, progress, by_index)
     cls_name, grid = FEEDBACK_GRIDS[task]
     if kw.get("patch_speed", 0) > 0:
         grid = {**grid, **DRIFT_GRID}
@@ -89,20 +100,21 @@ def run(task, out, select, check, progress=print, env_kwargs=None) -> dict:
     fb_means = {}
     for values in itertools.product(*grid.values()):
         params = dict(zip(grid, values))
-        res = evaluate(lambda env: cls(EnvSpec.of(env), **params), task, kw, select)
+        res = evaluate(lambda env: cls(EnvSpec.of(env), **params), task, kw, select,
+                       by_index=by_index)
         fb_means[json.dumps(params)] = res.summary["return"][0]
         progress(f"  feedback {params}: {fb_means[json.dumps(params)]:.2f}")
     fb_params = json.loads(max(fb_means, key=fb_means.get))
     progress(f"  best open-loop {best}: {means[best]:.2f}; feedback {fb_params}")
-    res = [evaluate(lambda env: OpenLoop(EnvSpec.of(env), sched, best), task, kw, check,
-                    name=f"best open-loop {best}"),
-           evaluate(lambda env: cls(EnvSpec.of(env), **fb_params), task, kw, check,
-                    name="feedback")]
+    res = [evaluate(lambda env: OpenLoop(EnvSpec.of(env), sched, best), task, kw_check, check,
+                    name=f"best open-loop {best}", by_index=by_index),
+           evaluate(lambda env: cls(EnvSpec.of(env), **fb_params), task, kw_check, check,
+                    name="feedback", by_index=by_index)]
     iv = paired_differences(res, res[0].policy)["feedback"]
     verdict = {"feedback - best open-loop": [iv.estimate, iv.low, iv.high], "n": iv.n,
                "passes": bool(iv.low > 0)}
-    progress(f"  check seeds {check.start}-{check.stop - 1}: feedback - open-loop = "
-             f"{iv.estimate:.2f} [{iv.low:.2f}, {iv.high:.2f}] -> "
+    progress(f"  check bank {check_bank} seeds {check.start}-{check.stop - 1}: feedback - "
+             f"open-loop = {iv.estimate:.2f} [{iv.low:.2f}, {iv.high:.2f}] -> "
              f"{'passes' if iv.low > 0 else 'FAILS'}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -110,9 +122,10 @@ def run(task, out, select, check, progress=print, env_kwargs=None) -> dict:
               "feedback": {"class": cls_name, "params": fb_params},
               **({"open_loop_schedule": sched.to_json()} if hasattr(sched, "to_json") else {}),
               **({"search": history} if history is not None else {}),
+              "seeds_are_start_states": by_index,
               "selection": {"bank_seed": VALIDATION_BANK, "seeds": [select.start, select.stop - 1],
                             "open_loop_means": means, "feedback_means": fb_means},
-              "check": {"bank_seed": VALIDATION_BANK, "seeds": [check.start, check.stop - 1],
+              "check": {"bank_seed": check_bank, "seeds": [check.start, check.stop - 1],
                         **verdict,
                         "means": {r.policy: r.summary["return"][0] for r in res}}}
     (out / "references.json").write_text(json.dumps(record, indent=1))
@@ -133,11 +146,13 @@ def main(argv=None):
     p.add_argument("--out", required=True)
     p.add_argument("--select", default="2000-2015", help="selection seeds A-B (bank 1)")
     p.add_argument("--check", default="2100-2149", help="seeds of the task test A-B (bank 1)")
+    p.add_argument("--check-bank", type=int, default=None,
+                   help="bank of the task test (default: the task's, PROTOCOLS, else 1)")
     p.add_argument("--env-kwargs", default="{}", help="JSON options of the task, e.g. "
                    '\'{"patch_speed": 0.5}\' (a drifting patch: fails the test)')
     a = p.parse_args(argv)
     run(a.task, a.out, parse_seeds(a.select), parse_seeds(a.check),
-        env_kwargs=json.loads(a.env_kwargs))
+        env_kwargs=json.loads(a.env_kwargs), check_bank=a.check_bank)
 
 
 if __name__ == "__main__":

@@ -89,3 +89,15 @@ def test_cma_search_and_the_stored_schedule_replay(tmp_path):
     acts = [ol.act(None)[0, 0] for _ in range(3)]
     env.close()
     assert acts == pytest.approx([best(n) for n in range(3)])
+
+
+def test_seeds_by_index_start_from_their_bank_state():
+    from agents.baselines import ConstantZeta
+    from agents.rollouts import run_episode
+
+    env = make_env(TASK, SMALL)
+    policy = ConstantZeta(EnvSpec.of(env))
+    for seed in (3, 0, 2):
+        run_episode(env, policy, seed, by_index=True)
+        assert env.unwrapped.engine.start_index[0] == seed
+    env.close()
