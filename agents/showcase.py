@@ -5,6 +5,8 @@ committed model folder.
     python -m agents.showcase curves runs/dist/ppo --out models/disturbance/learning_curves.png
     python -m agents.showcase gif models/disturbance --controller feedback --seed 3000 \
         --out models/disturbance/feedback_vs_uncontrolled.gif   # or a model folder
+    python -m agents.showcase gif models/global_order --controller feedback --bank-seed 3 \
+        --seed 0 --start-index 0 --every 4 --out models/global_order/feedback_vs_uncontrolled.gif
     python -m agents.showcase collect runs/dist/ppo/seed0 models/disturbance/seed0
     python -m agents.showcase response models/disturbance/seed0 --seeds 3000-3029
 """
@@ -58,11 +60,14 @@ def learning_curves(run_dirs, path, title=None):
 
 
 def side_by_side_gif(env_id, env_kwargs, left, right, seed, path, fps=6, labels=("", ""),
-                     marl_kwargs=(None, None)):
+                     marl_kwargs=(None, None), every=1, reset_options=None):
     """Run ``left`` and ``right`` (functions env -> Policy) from ``reset(seed=seed)`` (the same
-    start state and task draws) and write their frames side by side (imageio GIF).
-    ``marl_kwargs``: per side, the multi-agent env's options for a multi-agent policy (None: the
-    single-agent env)."""
+    start state and task draws; ``reset_options`` such as ``{"start_index": k}``) and write
+    their frames side by side (imageio GIF), each panel titled with its label (default: the
+    policy's name), the time and the running return, under one colour bar of zeta; the
+    frames mark the defects by charge (``vertex_env.envs.render``). ``every``: keep one frame
+    in so many steps. ``marl_kwargs``: per side, the multi-agent env's options for a
+    multi-agent policy (None: the single-agent env)."""
     import imageio.v2 as imageio
 
     from .rollouts import make_env, policy_step
@@ -71,21 +76,33 @@ def side_by_side_gif(env_id, env_kwargs, left, right, seed, path, fps=6, labels=
                      marl_kwargs=m) for m in marl_kwargs]
     try:
         pols = [make(e) for make, e in zip((left, right), envs)]
+        names = [lab or getattr(p, "name", "policy") for lab, p in zip(labels, pols)]
+        task = [e.task if hasattr(e, "possible_agents") else e.unwrapped for e in envs]
+        zeta_range = tuple(task[0].config["zeta_range"])
         obs = []
         for e, p in zip(envs, pols):
             p.reset(seed)
-            obs.append(e.reset(seed=seed)[0])
-        frames, alive = [], [True, True]
+            obs.append(e.reset(seed=seed, options=reset_options)[0])
+        returns = [0.0, 0.0]
+
+        def titles():
+            return [f"{n}\nt = {t.sim.t:.0f}, return {r:+.3f}"
+                    for n, t, r in zip(names, task, returns)]
+
+        frames, alive, n = [], [True, True], 0
         last = [e.render() for e in envs]
-        frames.append(_stack(last, labels))
+        frames.append(_panels(last, titles(), zeta_range))
         while any(alive):
             for k, (e, p) in enumerate(zip(envs, pols)):
                 if not alive[k]:
                     continue
-                _, obs[k], _, done, _ = policy_step(e, p, obs[k])
+                _, obs[k], reward, done, _ = policy_step(e, p, obs[k])
+                returns[k] += reward
                 last[k] = e.render()
                 alive[k] = not done
-            frames.append(_stack(last, labels))
+            n += 1
+            if n % every == 0 or not any(alive):
+                frames.append(_panels(last, titles(), zeta_range))
         imageio.mimsave(path, frames, duration=1.0 / fps, loop=0)
     finally:
         for e in envs:
@@ -93,11 +110,36 @@ def side_by_side_gif(env_id, env_kwargs, left, right, seed, path, fps=6, labels=
     return Path(path)
 
 
-def _stack(frames, labels):
-    h = max(f.shape[0] for f in frames)
-    pad = [np.pad(f, ((0, h - f.shape[0]), (0, 0), (0, 0)), constant_values=255) for f in frames]
-    gap = np.full((h, 8, 3), 255, np.uint8)
-    return np.concatenate([pad[0], gap, pad[1]], axis=1)
+def _panels(frames, titles, zeta_range):
+    """Two frames side by side with their titles and one colour bar of zeta (RGB array)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap, Normalize
+
+    from vertex_env.envs.render import PALETTE
+
+    h, w = frames[0].shape[:2]
+    fig = plt.figure(figsize=(2 * w / 100 + 0.9, h / 100 + 0.75), dpi=100)
+    axes = [fig.add_axes([0.01 + k * 0.455, 0.07, 0.44, 0.78]) for k in range(2)]
+    fig.text(0.01, 0.015, "defects: blue ring +1 (dot: vortex), blue square other positive "
+             "charge, green triangle negative charge", fontsize=7)
+    for ax, f, title in zip(axes, frames, titles):
+        ax.imshow(f, interpolation="nearest")
+        ax.set_title(title, fontsize=8, family="monospace")
+        ax.axis("off")
+    cax = fig.add_axes([0.925, 0.1, 0.02, 0.7])
+    lo, hi = zeta_range
+    # the frames colour the passive end (hi) pale and the active end (lo) dark
+    cmap = ListedColormap(PALETTE[::-1] / 255.0)
+    sm = plt.cm.ScalarMappable(norm=Normalize(lo, hi), cmap=cmap)
+    fig.colorbar(sm, cax=cax).set_label("zeta", fontsize=8)
+    cax.tick_params(labelsize=7)
+    fig.canvas.draw()
+    img = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    plt.close(fig)
+    return img
 
 
 def patch_response(make_policy, env_kwargs, seeds, window=8, env_id="vertex_env/Disturbance-v1",
@@ -191,6 +233,9 @@ def main(argv=None):
     g.add_argument("--controller", choices=("model", "feedback"), default="model")
     g.add_argument("--seed", type=int, default=3000)
     g.add_argument("--bank-seed", type=int, default=2)
+    g.add_argument("--start-index", type=int, default=None,
+                   help="start from this bank state (the tasks tested on bank states)")
+    g.add_argument("--every", type=int, default=1, help="one frame in so many steps")
     g.add_argument("--out", required=True)
     r = sub.add_parser("response", help="Disturbance-v1: does the model react to the patch?")
     r.add_argument("model")
@@ -248,8 +293,11 @@ def main(argv=None):
             left = sb3_policy(model, "ppo", normalizer=norm)
             if run.get("marl"):
                 sides = ({"flat": True, **run["marl_kwargs"]}, None)
+        opts = None if a.start_index is None else {"start_index": a.start_index}
         print(side_by_side_gif(env_id, kw, left, lambda env: ConstantZeta(EnvSpec.of(env)),
-                               a.seed, a.out, marl_kwargs=sides))
+                               a.seed, a.out, marl_kwargs=sides, every=a.every,
+                               reset_options=opts,
+                               labels=(a.controller, "uncontrolled (zeta = -0.18)")))
 
 
 if __name__ == "__main__":
