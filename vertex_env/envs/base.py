@@ -170,6 +170,9 @@ class VertexEnv(gym.Env):
                 and cfg["start_index"] >= cfg["bank_size"]:
             raise ConfigError(f"start_index = {cfg['start_index']} must be below bank_size = "
                               f"{cfg['bank_size']}")
+        if cls.needs_defects and not cfg["observe_defects"]:
+            raise ConfigError(f"observe_defects: {cls.env_name.split('/')[-1]} always runs the "
+                              "defect finder (its reward needs it); it cannot be False")
         cls.task_check_config(cfg, scene)
         warn_if_extensile(cfg["zeta_range"][1], scene.k_p, scene.p0, "zeta_range's upper end",
                           stacklevel=5)
@@ -404,6 +407,7 @@ class VertexEnv(gym.Env):
         return ()
 
     task_code = M.TASK_ORDER
+    needs_defects = False  # the task's reward or success reads the finder's defects
 
     @classmethod
     def task_draw(cls, rng, cfg, scene, options) -> dict:

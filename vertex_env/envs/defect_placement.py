@@ -6,7 +6,7 @@ from gymnasium import spaces
 
 from . import measure as M
 from .base import VertexEnv, base_defaults
-from .config import ConfigError, check_choice, check_float, check_pair
+from .config import check_choice, check_float, check_pair
 
 
 def _target(name, v):
@@ -73,6 +73,7 @@ class DefectPlacementEnv(VertexEnv):
         "finder_radius": lambda n, v: check_float(n, v, 0.0, 1e3, lo_open=True),
     }
     task_reset_keys = ("target",)
+    needs_defects = True
     task_code = M.TASK_PLACEMENT
 
     @classmethod
@@ -87,12 +88,6 @@ class DefectPlacementEnv(VertexEnv):
         cfg["finder_radius"] = 4.0
         cfg["reward_weights"] = {"placement": 1.0, "stray": 0.02, "activity": 0.0}
         return cfg
-
-    @classmethod
-    def task_check_config(cls, cfg, scene):
-        if not cfg["observe_defects"]:
-            raise ConfigError("observe_defects: DefectPlacement-v1 always runs the defect "
-                              "finder (its reward needs it); it cannot be False")
 
     @classmethod
     def task_spaces(cls, cfg) -> dict:

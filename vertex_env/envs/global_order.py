@@ -5,7 +5,7 @@ import numpy as np
 
 from . import measure as M
 from .base import VertexEnv, base_defaults
-from .config import ConfigError, check_float, check_int
+from .config import check_float, check_int
 from .nematic import find_defects_into
 
 
@@ -55,6 +55,7 @@ class GlobalOrderEnv(VertexEnv):
     """
 
     env_name = "vertex_env/GlobalOrder-v1"
+    needs_defects = True
     task_rules = {
         "success_order": lambda n, v: check_float(n, v, 0.0, 1.0),
         "success_plus": lambda n, v: check_int(n, v, 0, 10**6),
@@ -72,12 +73,6 @@ class GlobalOrderEnv(VertexEnv):
         cfg["success_plus"] = 1
         cfg["reward_weights"] = {"shaping": 1.0, "order": 0.0, "activity": 0.0}
         return cfg
-
-    @classmethod
-    def task_check_config(cls, cfg, scene):
-        if not cfg["observe_defects"]:
-            raise ConfigError("observe_defects: GlobalOrder-v1 always runs the defect finder "
-                              "(its success needs it); it cannot be False")
 
     @classmethod
     def task_terms(cls) -> tuple:
