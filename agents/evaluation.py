@@ -92,6 +92,9 @@ def main(argv=None):
     p.add_argument("--bank-seed", type=int, default=None,
                    help="the bank of start states (train.py trains on 0, validates on 1, "
                         "tests on 2)")
+    p.add_argument("--by-index", action="store_true",
+                   help="seed k starts from bank state k (distinct seeds, distinct tissues: the "
+                        "tasks whose only draw is the start state, GlobalOrder-v1)")
     p.add_argument("--out", default=None, help="folder for the table, CSV and plot")
     a = p.parse_args(argv)
     env_kwargs = json.loads(a.env_kwargs)
@@ -157,17 +160,19 @@ def main(argv=None):
         # the references command the whole tissue: they run on the single-agent env, which
         # starts each seed from the same state with the same draws as the multi-agent one
         horizon = {k: marl_kwargs[k] for k in ("max_episode_steps",) if k in marl_kwargs}
-        results = compare(refs, a.env, {**env_kwargs, **horizon}, seeds, progress=print)
+        results = compare(refs, a.env, {**env_kwargs, **horizon}, seeds, progress=print,
+                          by_index=a.by_index)
         results += compare({k: v for k, v in policies.items() if k not in refs}, a.env,
-                           env_kwargs, seeds, True, marl_kwargs, progress=print)
+                           env_kwargs, seeds, True, marl_kwargs, progress=print,
+                           by_index=a.by_index)
     else:
         results = compare(policies, a.env, env_kwargs, seeds, a.marl, marl_kwargs,
-                          progress=print)
+                          progress=print, by_index=a.by_index)
     for name, policy, marl, run_marl_kwargs, run_kw in runs:
         # each model on its own route (a single-agent and a multi-agent model in one command)
         print(f"evaluating {name} on {len(seeds)} seeds")
         results.append(evaluate(policy, a.env, {**run_kw, **bank}, seeds, marl,
-                                run_marl_kwargs, name=name))
+                                run_marl_kwargs, name=name, by_index=a.by_index))
     print(markdown_table(results))
     others = [name for name in policies if name not in model_names] if model_names else []
     if others and len(results) > 1:
@@ -175,7 +180,7 @@ def main(argv=None):
     if a.out:
         paths = write_report(results, a.out, f"{a.env} {env_kwargs}",
                              {"seeds": [seeds.start, seeds.stop - 1], "env": a.env,
-                              "env_kwargs": env_kwargs})
+                              "env_kwargs": env_kwargs, "seeds_are_start_states": a.by_index})
         if others and len(results) > 1:
             (Path(a.out) / "paired.md").write_text(paired_table(results, others))
             paths["paired"] = plot_paired(results, others, Path(a.out) / "paired.png",

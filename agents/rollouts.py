@@ -145,13 +145,14 @@ def evaluate(policy, env_id, env_kwargs=None, seeds=DEFAULT_SEEDS, marl=False,
 
 
 def compare(policies: dict, env_id, env_kwargs=None, seeds=DEFAULT_SEEDS, marl=False,
-            marl_kwargs=None, progress=None) -> list:
+            marl_kwargs=None, progress=None, by_index=False) -> list:
     """``evaluate`` for each ``name -> policy`` (same seeds); a list of ``Result``."""
     out = []
     for name, policy in policies.items():
         if progress:
             progress(f"evaluating {name} on {len(seeds)} seeds")
-        out.append(evaluate(policy, env_id, env_kwargs, seeds, marl, marl_kwargs, name=name))
+        out.append(evaluate(policy, env_id, env_kwargs, seeds, marl, marl_kwargs, name=name,
+                            by_index=by_index))
     return out
 
 
