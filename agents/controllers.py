@@ -171,24 +171,38 @@ class PlusCoreFeedback(Policy):
 
     Every step it reads the finder's table of the observation and gives action ``core``
     (default +1: zeta = 0, passive) to every region whose centre lies within ``radius`` of a
-    +1 defect, and ``background`` (default 0: zeta = -0.18, the paper's) to every other region.
-    A passive core slows the +1 defect's own active flow while the tissue around it keeps
-    coarsening. Its parameters are chosen on validation seeds (``docs/control.md``)."""
+    +1 defect, and ``background`` (default 0: zeta = -0.18, the paper's) to every other region,
+    with ``noise`` > 0 plus a uniform draw in [-noise, noise] per region, redrawn every
+    ``noise_every`` steps from a generator seeded at ``reset(seed)``. A passive core slows the
+    +1 defect's own active flow while the tissue around it keeps coarsening. Its parameters
+    are chosen on validation seeds (``docs/control.md``)."""
 
     name = "feedback"
 
-    def __init__(self, spec: EnvSpec, radius=3.0, core=1.0, background=0.0):
+    def __init__(self, spec: EnvSpec, radius=3.0, core=1.0, background=0.0, noise=0.0,
+                 noise_every=1):
         super().__init__(spec)
         if spec.route != "single":
             raise ValueError("PlusCoreFeedback reads the whole tissue's defect table: it runs "
                              "on the single-agent env only")
         self.radius, self.core, self.background = float(radius), float(core), float(background)
+        self.noise, self.noise_every = float(noise), int(noise_every)
+        self.reset()
+
+    def reset(self, seed=None):
+        self._rng = np.random.default_rng(seed)
+        self._n = 0
+        self._bg = np.full(self.spec.regions, self.background, np.float32)
 
     def act(self, observation):
+        if self.noise > 0 and self._n % self.noise_every == 0:
+            u = self._rng.uniform(-1.0, 1.0, self.spec.regions)
+            self._bg = np.clip(self.background + self.noise * u, -1.0, 1.0).astype(np.float32)
+        self._n += 1
         table = self.spec.field(observation, "defects")
         mask = self.spec.field(observation, "defect_mask") > 0
         plus = table[mask & (table[:, 0] > 0.5)]
-        out = np.full(self.spec.regions, self.background, np.float32)
+        out = self._bg.copy()
         if len(plus):
             d = region_distances(self.spec, plus[:, 1:3] * np.asarray(self.spec.box))
             out[(d <= self.radius).any(axis=0)] = self.core

@@ -309,6 +309,58 @@ def extensile_limits(root=ROOT) -> str:
 
 
 @functools.lru_cache(maxsize=None)
+def task_test(folder, root=ROOT) -> str:
+    """The test of a task (``python -m agents.suite``) from ``models/<folder>/references.json``
+    and ``task_test.csv``: the selection's best schedules and feedback parameters, then the check
+    (mean return, final global order and +1 count where the task has them, success; with the
+    other baselines of ``evaluation/bank<check bank>/evaluation.json`` on the same episodes) and
+    the paired difference feedback - best open-loop."""
+    from vertex_env.stats import mean_ci as ci
+    from vertex_env.stats import paired_difference_ci, wilson_interval
+
+    base = Path(root) / "models" / folder
+    ref = json.loads((base / "references.json").read_text())
+    sel, chk = ref["selection"], ref["check"]
+    ol = sel["open_loop_means"]
+    shown = sorted(ol, key=ol.get, reverse=True)[:5]
+    lines = ["| step (bank, seeds) | policy | mean return |", "|---|---|---|"]
+    where = f"selection (bank {sel['bank_seed']}, {sel['seeds'][0]}-{sel['seeds'][1]})"
+    for name in shown:
+        lines.append(f"| {where} | open-loop `{name}` (best 5 of {len(ol)}) | {ol[name]:.4f} |")
+    fb = sel["feedback_means"]
+    for params in sorted(fb, key=fb.get, reverse=True):
+        lines.append(f"| {where} | feedback {params} | {fb[params]:.4f} |")
+    rows = {}
+    extra = base / "evaluation" / f"bank{chk['bank_seed']}" / "evaluation.json"
+    if extra.exists():  # the other baselines on the check's episodes (agents.evaluation)
+        for res in json.loads(extra.read_text())["results"]:
+            rows[res["policy"]] = {int(e["seed"]): e for e in res["episodes"]}
+    with open(base / "task_test.csv", newline="") as f:
+        for r in csv.DictReader(f):
+            rows.setdefault(r["policy"], {})[int(r["seed"])] = r
+    out = ["\n".join(lines), ""]
+    cols = ["return"] + [c for c in ("final_order", "final_plus")
+                         if all(str(r[c]) not in ("", "nan") for e in rows.values()
+                                for r in e.values())]
+    head = "| check (bank, seeds) | policy | " + " | ".join(f"{c} [95% CI]" for c in cols)
+    out += [head + " | success [Wilson 95%] |", "|---|---|" + "---|" * (len(cols) + 1)]
+    where = f"bank {chk['bank_seed']}, {chk['seeds'][0]}-{chk['seeds'][1]}"
+    for policy, eps in rows.items():
+        seeds = sorted(eps)
+        cells = [_iv(ci([float(eps[k][c]) for k in seeds]), digits=3) for c in cols]
+        w = wilson_interval(sum(float(eps[k]["success"]) > 0.5 for k in seeds), len(seeds))
+        out.append(f"| {where} | {policy} | " + " | ".join(cells)
+                   + f" | {w.estimate:.2f} [{w.low:.2f}, {w.high:.2f}] |")
+    a, b = rows["feedback"], rows[next(k for k in rows if k.startswith("best open-loop"))]
+    seeds = sorted(set(a) & set(b))
+    for c in cols:
+        iv = paired_difference_ci([float(a[k][c]) for k in seeds], [float(b[k][c]) for k in seeds])
+        out.append(f"| {where} | feedback - best open-loop, {c} (paired, n = {iv.n}) | "
+                   + " | ".join(_iv(iv, sign=True, digits=3) if c2 == c else "" for c2 in cols)
+                   + " | |")
+    return "\n".join(out) + "\n"
+
+
 def _script(root, name):
     """``scripts/<name>.py`` of the repository as a module, loaded once per root: the
     measurement scripts own the tables of their runs (``authority``, ``zeta_c_order``)."""
@@ -345,6 +397,7 @@ TABLES = {
     "leaderboard.disturbance": lambda root, here: leaderboard("disturbance", root, here),
     "leaderboard.two_disturbances": lambda root, here: leaderboard("two_disturbances", root, here),
     "bench.sizes": lambda root, here: bench_sizes(root),
+    "task_test.global_order": lambda root, here: task_test("global_order", root),
     "claims.summary": lambda root, here: claims_summary(root),
     "claims.quick": lambda root, here: claims_summary(root, "docs/figures/claims.md"),
     "repair.runs": lambda root, here: repair_runs(root),

@@ -101,3 +101,30 @@ def test_seeds_by_index_start_from_their_bank_state():
         run_episode(env, policy, seed, by_index=True)
         assert env.unwrapped.engine.start_index[0] == seed
     env.close()
+
+
+def test_noise_is_a_fixed_sequence_of_patterns():
+    from agents.search import Noise
+
+    a = Noise((3, 4), mean=0.5, amplitude=1.0, every=2, seed=7)
+    b = schedule_from_json(json.loads(json.dumps(a.to_json())))
+    steps = [5, 0, 1, 2, 9, 4]  # any order of asking gives the same patterns
+    for n in steps:
+        np.testing.assert_array_equal(a(n), b(n))
+    assert np.array_equal(a(0), a(1)) and not np.array_equal(a(1), a(2))
+    assert a(3).min() >= -1.0 and a(3).max() <= 1.0 and (a(3) == 1.0).any()  # clipped
+
+
+def test_noisy_feedback_is_reproducible_from_its_seed():
+    env = make_env(TASK, SMALL)
+    spec = EnvSpec.of(env)
+    obs, _ = env.reset(seed=0)
+    env.close()
+    p = PlusCoreFeedback(spec, noise=0.5, noise_every=2)
+    p.reset(3)
+    first = [p.act(obs) for _ in range(4)]
+    p.reset(3)
+    again = [p.act(obs) for _ in range(4)]
+    for x, y in zip(first, again):
+        np.testing.assert_array_equal(x, y)
+    assert np.array_equal(first[0], first[1]) and not np.array_equal(first[1], first[2])
