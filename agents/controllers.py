@@ -66,17 +66,20 @@ def open_loop_basis(levels=(-1.0, -0.5, 0.0, 0.5, 1.0), switch_steps=(5, 10, 15)
     return out
 
 
-def best_open_loop(env_id, env_kwargs, seeds, candidates=None, progress=None, by_index=False):
+def best_open_loop(env_id, env_kwargs, seeds, candidates=None, progress=None, by_index=False,
+                   known=None):
     """(name, schedule, {name: mean return}) of the candidate (``open_loop_basis()``) with the
-    best mean return over ``seeds``: the search is done on validation seeds only."""
+    best mean return over ``seeds``: the search is done on validation seeds only. ``known``:
+    means already measured on the same seeds (by name), not run again."""
     candidates = open_loop_basis() if candidates is None else candidates
+    known = {k: v for k, v in (known or {}).items() if k in candidates}
     env = make_env(env_id, env_kwargs)
     spec = EnvSpec.of(env)
-    means = {}
+    means = dict(known)
     try:
-        items = candidates.items()
+        items = [(k, v) for k, v in candidates.items() if k not in known]
         if progress is not None:
-            items = progress(items, total=len(candidates))
+            items = progress(items, total=len(items))
         for name, sched in items:
             res = evaluate(OpenLoop(spec, sched, name), env_id, seeds=seeds, env=env,
                            by_index=by_index)

@@ -106,14 +106,20 @@ def islands(spec: EnvSpec, spacing: float, radius: float, inside=1.0, outside=0.
 
 def global_order_basis(spec: EnvSpec, horizon: int) -> dict:
     """GlobalOrder-v1's open-loop candidates, by name: uniform actions -1 to 1 in steps of 0.25
-    (zeta -0.36 to 0), anneals between -0.5 and 0.5 and between 0 and +-1 (either way), and
-    passive islands of radius 2 and 3 on lattices of spacing 8 and 12 in zeta = -0.18."""
+    (zeta -0.36 to 0), anneals between -0.5 and 0.5 and between 0 and +-1 (either way),
+    passive islands of radius 2 and 3 on lattices of spacing 8 and 12 in zeta = -0.18, and six
+    ``Noise`` schedules (seed 0) around -0.18 and +-0.09 of it."""
     out = {f"uniform({a:+.2f})": Piecewise([a], horizon) for a in np.arange(-1.0, 1.01, 0.25)}
     for a, b in ((-0.5, 0.5), (0.5, -0.5), (0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0)):
         out[f"anneal({a:+.2f}->{b:+.2f})"] = Piecewise([a, b], horizon)
     for spacing in (8.0, 12.0):
         for radius in (2.0, 3.0):
             out[f"islands(s{spacing:g},r{radius:g})"] = islands(spec, spacing, radius)
+    # noise in the activity speeds coarsening (added after the first check, docs/control.md)
+    for mean, amplitude, every in ((0.0, 1.0, 1), (0.0, 1.0, 4), (0.0, 1.0, 20), (0.0, 0.5, 1),
+                                   (-0.5, 0.5, 1), (0.5, 0.5, 1)):
+        out[f"noise(m{mean:+.2f},a{amplitude:.2f},e{every})"] = Noise(spec.action_shape, mean,
+                                                                       amplitude, every, 0)
     return out
 
 
