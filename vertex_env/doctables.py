@@ -1,6 +1,7 @@
 """The result tables of the documentation, generated from committed data.
 
-A generated table in ``README.md``, ``docs/**/*.md`` or a model card ``models/*/*/README.md``
+A generated table in ``README.md``, ``docs/**/*.md``, a task folder's ``models/*/README.md`` or a
+model card ``models/*/*/README.md``
 sits between two marker comments::
 
     <!-- table:NAME -->
@@ -416,10 +417,11 @@ TABLES = {
 # ---------------------------------------------------------------- the files
 
 def documents(root=ROOT) -> list:
-    """Every file whose tables are generated: README.md, docs/*.md (any depth) and the model
-    cards."""
+    """Every file whose tables are generated: README.md, docs/*.md (any depth), the task
+    folders' pages and the model cards."""
     root = Path(root)
     files = [root / "README.md", *sorted((root / "docs").rglob("*.md")),
+             *sorted((root / "models").glob("*/README.md")),
              *sorted((root / "models").glob("*/*/README.md"))]
     return [f for f in files if f.exists()]
 
