@@ -6,7 +6,8 @@ committed model folder.
     python -m agents.showcase gif models/disturbance --controller feedback --seed 3000 \
         --out models/disturbance/feedback_vs_uncontrolled.gif   # or a model folder
     python -m agents.showcase gif models/global_order --controller feedback --bank-seed 3 \
-        --seed 0 --start-index 0 --every 4 --out models/global_order/feedback_vs_uncontrolled.gif
+        --seed 0 --start-index 0 --every 8 --width 360 \
+        --out models/global_order/feedback_vs_uncontrolled.gif
     python -m agents.showcase collect runs/dist/ppo/seed0 models/disturbance/seed0
     python -m agents.showcase response models/disturbance/seed0 --seeds 3000-3029
 """
@@ -84,10 +85,11 @@ def side_by_side_gif(env_id, env_kwargs, left, right, seed, path, fps=6, labels=
             p.reset(seed)
             obs.append(e.reset(seed=seed, options=reset_options)[0])
         returns = [0.0, 0.0]
+        start = [t.sim.t for t in task]  # the bank states carry their warm-up's time
 
         def titles():
-            return [f"{n}\nt = {t.sim.t:.0f}, return {r:+.3f}"
-                    for n, t, r in zip(names, task, returns)]
+            return [f"{n}\nt = {t.sim.t - t0:.0f}, return {r:+.3f}"
+                    for n, t, t0, r in zip(names, task, start, returns)]
 
         frames, alive, n = [], [True, True], 0
         last = [e.render() for e in envs]
@@ -236,6 +238,7 @@ def main(argv=None):
     g.add_argument("--start-index", type=int, default=None,
                    help="start from this bank state (the tasks tested on bank states)")
     g.add_argument("--every", type=int, default=1, help="one frame in so many steps")
+    g.add_argument("--width", type=int, default=None, help="pixels of a panel (render_width)")
     g.add_argument("--out", required=True)
     r = sub.add_parser("response", help="Disturbance-v1: does the model react to the patch?")
     r.add_argument("model")
@@ -294,6 +297,8 @@ def main(argv=None):
             if run.get("marl"):
                 sides = ({"flat": True, **run["marl_kwargs"]}, None)
         opts = None if a.start_index is None else {"start_index": a.start_index}
+        if a.width is not None:
+            kw["render_width"] = a.width
         print(side_by_side_gif(env_id, kw, left, lambda env: ConstantZeta(EnvSpec.of(env)),
                                a.seed, a.out, marl_kwargs=sides, every=a.every,
                                reset_options=opts,

@@ -352,13 +352,26 @@ def task_test(folder, root=ROOT) -> str:
         w = wilson_interval(sum(float(eps[k]["success"]) > 0.5 for k in seeds), len(seeds))
         out.append(f"| {where} | {policy} | " + " | ".join(cells)
                    + f" | {w.estimate:.2f} [{w.low:.2f}, {w.high:.2f}] |")
-    a, b = rows["feedback"], rows[next(k for k in rows if k.startswith("best open-loop"))]
-    seeds = sorted(set(a) & set(b))
-    for c in cols:
-        iv = paired_difference_ci([float(a[k][c]) for k in seeds], [float(b[k][c]) for k in seeds])
-        out.append(f"| {where} | feedback - best open-loop, {c} (paired, n = {iv.n}) | "
-                   + " | ".join(_iv(iv, sign=True, digits=3) if c2 == c else "" for c2 in cols)
-                   + " | |")
+    a = rows["feedback"]
+    refs = [k for k in rows if k.startswith("best open-loop")] + [k for k in ("random",)
+                                                                 if k in rows]
+    for ref_name in refs:
+        b = rows[ref_name]
+        seeds = sorted(set(a) & set(b))
+        label = "best open-loop" if ref_name.startswith("best") else ref_name
+        for c in cols:
+            iv = paired_difference_ci([float(a[k][c]) for k in seeds],
+                                      [float(b[k][c]) for k in seeds])
+            out.append(f"| {where} | feedback - {label}, {c} (paired, n = {iv.n}) | "
+                       + " | ".join(_iv(iv, sign=True, digits=3) if c2 == c else ""
+                                    for c2 in cols) + " | |")
+    for e in ref.get("earlier_checks", []):
+        c = e["check"]
+        est, lo, hi = c["feedback - best open-loop"]
+        out.append(f"| earlier check: bank {c['bank_seed']}, {c['seeds'][0]}-{c['seeds'][1]} "
+                   f"(`{e['episodes']}`) | feedback {json.dumps(e['feedback']['params'])} - "
+                   f"`{e['open_loop']}`, return (paired, n = {c['n']}) | "
+                   f"{est:+.3f} [{lo:.3f}, {hi:.3f}] |" + " |" * len(cols))
     return "\n".join(out) + "\n"
 
 
