@@ -22,6 +22,7 @@ import numpy as np
 
 from .baselines import EnvSpec, Policy
 from .rollouts import evaluate, make_env
+from .schedules import region_distances, schedule_from_json
 
 
 class OpenLoop(Policy):
@@ -157,18 +158,6 @@ class DisturbanceFeedback(Policy):
         return np.where(self.guarded, self.guard, self.free).astype(np.float32)
 
 
-def region_distances(spec: EnvSpec, points) -> np.ndarray:
-    """(len(points), ry, rx): minimum-image distance from each point (x, y) to every region
-    centre of the action grid (row 0 at the bottom)."""
-    from vertex_env.marl.local import region_centres
-
-    box = np.asarray(spec.box, float)
-    centres = region_centres(box, spec.regions)  # (n, 2), row-major
-    d = centres[None, :, :] - np.asarray(points, float).reshape(-1, 1, 2)
-    d -= box * np.round(d / box)
-    return np.hypot(d[..., 0], d[..., 1]).reshape((-1, *spec.regions))
-
-
 class PlusCoreFeedback(Policy):
     """Passivate the +1 defects' cores (GlobalOrder-v1).
 
@@ -230,9 +219,7 @@ def reference_policies(path) -> dict:
     out = {}
     if "open_loop" in ref:
         name = ref["open_loop"]
-        if "open_loop_schedule" in ref:  # stored as data (agents.search)
-            from .search import schedule_from_json
-
+        if "open_loop_schedule" in ref:  # stored as data (agents.schedules)
             sched = schedule_from_json(ref["open_loop_schedule"])
         else:
             sched = open_loop_basis()[name]

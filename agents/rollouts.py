@@ -109,7 +109,8 @@ class Result:
     summary: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        self.summary = {m: mean_ci([e[m] for e in self.episodes]) for m in MEASURES}
+        self.summary = {m: mean_ci([e.get(m, math.nan) for e in self.episodes])
+                        for m in MEASURES}
 
 
 def shown_measures(results) -> list:

@@ -112,8 +112,20 @@ def side_by_side_gif(env_id, env_kwargs, left, right, seed, path, fps=6, labels=
     return Path(path)
 
 
+# the layout of a GIF frame in pixels: margin, gap between the panels, title band, key band,
+# colour-bar band; each panel is its frame at one pixel per pixel (``panel_boxes``)
+MARGIN, GAP, TITLE, KEY, BAR = 8, 8, 40, 22, 90
+
+
+def panel_boxes(h, w):
+    """(rows, cols) slices of the two panels in a frame of ``_panels`` for h x w frames."""
+    rows = slice(TITLE, TITLE + h)
+    return [(rows, slice(MARGIN + k * (w + GAP), MARGIN + k * (w + GAP) + w)) for k in range(2)]
+
+
 def _panels(frames, titles, zeta_range):
-    """Two frames side by side with their titles and one colour bar of zeta (RGB array)."""
+    """Two frames side by side with their titles and one colour bar of zeta (RGB array); each
+    frame is copied pixel for pixel into its panel (``panel_boxes``)."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -122,16 +134,17 @@ def _panels(frames, titles, zeta_range):
 
     from vertex_env.envs.render import PALETTE
 
-    h, w = frames[0].shape[:2]
-    fig = plt.figure(figsize=(2 * w / 100 + 0.9, h / 100 + 0.75), dpi=100)
-    axes = [fig.add_axes([0.01 + k * 0.455, 0.07, 0.44, 0.78]) for k in range(2)]
-    fig.text(0.01, 0.015, "defects: blue ring +1 (dot: vortex), blue square other positive "
-             "charge, green triangle negative charge", fontsize=7)
-    for ax, f, title in zip(axes, frames, titles):
-        ax.imshow(f, interpolation="nearest")
-        ax.set_title(title, fontsize=8, family="monospace")
-        ax.axis("off")
-    cax = fig.add_axes([0.925, 0.1, 0.02, 0.7])
+    h = max(f.shape[0] for f in frames)
+    w = max(f.shape[1] for f in frames)
+    W, H = 2 * MARGIN + 2 * w + GAP + BAR, TITLE + h + KEY
+    fig = plt.figure(figsize=(W / 100, H / 100), dpi=100)
+    for k, title in enumerate(titles):
+        x = MARGIN + k * (w + GAP) + w / 2
+        fig.text(x / W, 1 - 4 / H, title, ha="center", va="top", fontsize=8, family="monospace")
+    fig.text(MARGIN / W, 5 / H, "defects: blue ring +1 (dot: vortex), blue square other "
+             "positive charge, green triangle negative charge", fontsize=7)
+    cax = fig.add_axes([(2 * MARGIN + 2 * w + GAP + 12) / W, (KEY + 0.1 * h) / H, 14 / W,
+                        0.8 * h / H])
     lo, hi = zeta_range
     # the frames colour the passive end (hi) pale and the active end (lo) dark
     cmap = ListedColormap(PALETTE[::-1] / 255.0)
@@ -141,6 +154,9 @@ def _panels(frames, titles, zeta_range):
     fig.canvas.draw()
     img = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
     plt.close(fig)
+    for (rows, cols), f in zip(panel_boxes(h, w), frames):  # the frames, exactly
+        img[rows, cols] = 255
+        img[rows.start:rows.start + f.shape[0], cols.start:cols.start + f.shape[1]] = f
     return img
 
 

@@ -149,7 +149,8 @@ def test_side_by_side_gif(tmp_path):
     import imageio.v3 as iio
 
     from agents.baselines import ConstantZeta
-    from agents.showcase import side_by_side_gif
+    from agents.rollouts import make_env
+    from agents.showcase import panel_boxes, side_by_side_gif
 
     kw = dict(nx=8, ny=8, warmup=5.0, bank_size=2, control_interval=0.5, render_width=120,
               max_episode_steps=3)
@@ -164,9 +165,14 @@ def test_side_by_side_gif(tmp_path):
                             lambda env: ConstantZeta(EnvSpec.of(env)), 4, tmp_path / "m.gif",
                             marl_kwargs=({"flat": True}, None))
     frames = iio.imread(path)
-    half = (frames.shape[2] - 8) // 2
     assert frames.shape[0] == 4
-    np.testing.assert_array_equal(frames[:, :, :half], frames[:, :, half + 8:])
+    env = make_env("vertex_env/Disturbance-v1", {**kw, "render_mode": "rgb_array"})
+    env.reset(seed=4)
+    h, w = env.render().shape[:2]
+    env.close()
+    (r0, c0), (r1, c1) = panel_boxes(h, w)
+    np.testing.assert_array_equal(frames[:, r0, c0], frames[:, r1, c1])
+    assert not np.array_equal(frames[0, r0, c0], frames[-1, r0, c0])  # the tissue moved
 
 
 def test_patch_response_single_and_multi_agent():

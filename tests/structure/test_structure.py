@@ -24,7 +24,7 @@ KNOWN_PRIVATE_USES = set()  # issue 13 replaced the last ones by public seams
 # third-party packages a function may import when it runs: the optional heavy ones (the extras
 # of pyproject.toml and what they bring) and the base dependencies (numba, whose threads are
 # configured before its first use; tqdm's progress bars)
-LAZY_THIRD_PARTY = {"torch", "stable_baselines3", "ray", "dask", "distributed", "h5py",
+LAZY_THIRD_PARTY = {"torch", "stable_baselines3", "ray", "dask", "distributed", "h5py", "cma",
                     "matplotlib", "gymnasium", "pettingzoo", "imageio", "PIL", "yaml",
                     "tensorboard", "scipy", "numpy", "numba", "tqdm"}
 
