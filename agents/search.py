@@ -1,16 +1,13 @@
-"""Open-loop schedules as data, the open-loop basis of GlobalOrder-v1, and a black-box search
-(CMA-ES, the ``cma`` package) over piecewise-linear schedules.
+"""The open-loop basis of GlobalOrder-v1 and a black-box search (CMA-ES, the ``cma`` package)
+over piecewise-linear schedules; the schedules themselves (``Piecewise``, ``Pattern``,
+``Noise``, stored as data) are in ``agents.schedules`` and re-exported here.
 
 An open-loop schedule fixes every action at reset: here a function of the step number (and of
-nothing the tissue does). ``Piecewise`` and ``Pattern`` are such functions that can be written
-to and read from JSON (``to_json`` / ``schedule_from_json``), so that a task's best open-loop
-schedule is stored beside its models (``models/<task>/references.json``) and replayed.
+nothing the tissue does).
 
-* ``Piecewise(actions, horizon)``: one action for every region, linear between ``len(actions)``
-  knots spread evenly over the horizon (two knots: an anneal; one: a constant).
-* ``Pattern(actions)``: the same spatial action array at every step.
-* ``global_order_basis(spec, horizon)``: uniform levels, anneals, and passive islands on a
-  lattice (the open-loop counterpart of passivating the +1 cores).
+* ``islands(spec, spacing, radius)``: passive disks on a lattice, a ``Pattern``.
+* ``global_order_basis(spec, horizon)``: uniform levels, anneals, passive islands on a lattice
+  (the open-loop counterpart of passivating the +1 cores) and noise schedules.
 * ``cma_search``: CMA-ES over the knots of ``Piecewise`` by mean return on validation seeds.
 """
 from __future__ import annotations
