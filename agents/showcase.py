@@ -6,7 +6,7 @@ committed model folder.
     python -m agents.showcase gif models/disturbance --controller feedback --seed 3000 \
         --out models/disturbance/feedback_vs_uncontrolled.gif   # or a model folder
     python -m agents.showcase gif models/global_order --controller feedback --bank-seed 3 \
-        --seed 0 --start-index 0 --every 8 --width 360 \
+        --seed 0 --start-index 0 --every 20 --width 240 \
         --out models/global_order/feedback_vs_uncontrolled.gif
     python -m agents.showcase collect runs/dist/ppo/seed0 models/disturbance/seed0
     python -m agents.showcase response models/disturbance/seed0 --seeds 3000-3029
