@@ -22,7 +22,7 @@ import numpy as np
 
 from .baselines import EnvSpec, Policy
 from .rollouts import evaluate, make_env
-from .schedules import region_distances, schedule_from_json
+from .schedules import Noise, region_distances, schedule_from_json
 
 
 class OpenLoop(Policy):
@@ -182,19 +182,19 @@ class PlusCoreFeedback(Policy):
         self.reset()
 
     def reset(self, seed=None):
-        self._rng = np.random.default_rng(seed)
         self._n = 0
-        self._bg = np.full(self.spec.regions, self.background, np.float32)
+        self._bg = None if self.noise == 0 else \
+            Noise(self.spec.regions, self.background, self.noise, self.noise_every, seed)
 
     def act(self, observation):
-        if self.noise > 0 and self._n % self.noise_every == 0:
-            u = self._rng.uniform(-1.0, 1.0, self.spec.regions)
-            self._bg = np.clip(self.background + self.noise * u, -1.0, 1.0).astype(np.float32)
+        if self._bg is None:
+            out = np.full(self.spec.regions, self.background, np.float32)
+        else:
+            out = self._bg(self._n).copy()
         self._n += 1
         table = self.spec.field(observation, "defects")
         mask = self.spec.field(observation, "defect_mask") > 0
         plus = table[mask & (table[:, 0] > 0.5)]
-        out = self._bg.copy()
         if len(plus):
             d = region_distances(self.spec, plus[:, 1:3] * np.asarray(self.spec.box))
             out[(d <= self.radius).any(axis=0)] = self.core

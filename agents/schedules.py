@@ -65,7 +65,7 @@ class Noise:
 
     def __init__(self, shape, mean=0.0, amplitude=1.0, every=1, seed=0):
         self.shape, self.mean, self.amplitude = tuple(shape), float(mean), float(amplitude)
-        self.every, self.seed = int(every), int(seed)
+        self.every, self.seed = int(every), None if seed is None else int(seed)
         if self.every < 1 or self.amplitude < 0:
             raise ValueError("Noise needs every >= 1 and amplitude >= 0")
         self._drawn = []  # pattern k holds for steps [k every, (k + 1) every)

@@ -115,14 +115,14 @@ def _cma_name(schedule):
     return "cma(" + ",".join(f"{a:+.2f}" for a in schedule.actions) + ")"
 
 
-def _new_keys(known, grid):
-    """The grid's parameters that the entries of ``known`` do not name."""
-    named = set().union(*(json.loads(k) for k in known)) if known else set(grid)
-    return [k for k in grid if k not in named]
-
-
-def _firsts(known, grid):
-    return {k: grid[k][0] for k in _new_keys(known, grid)}
+def _filled(known, grid):
+    """``known`` feedback means keyed as the grid's entries: a parameter the grid gained since
+    they were measured is filled in at its first value (what they ran with)."""
+    out = {}
+    for key, value in known.items():
+        params = json.loads(key)
+        out[json.dumps({k: params.get(k, grid[k][0]) for k in grid})] = value
+    return out
 
 
 def run(task, out, select, check, progress=print, env_kwargs=None, check_bank=None,
@@ -141,14 +141,11 @@ def run(task, out, select, check, progress=print, env_kwargs=None, check_bank=No
         grid = {**grid, **DRIFT_GRID}
     cls = FEEDBACK[cls_name]
     fb_means = {}
-    known = prior.get("feedback_means", {})
+    known = _filled(prior.get("feedback_means", {}), grid)
     for values in itertools.product(*grid.values()):
         params = dict(zip(grid, values))
-        # a grid that grew a parameter: the earlier entries had its first value
-        old = json.dumps({k: v for k, v in params.items() if k not in _new_keys(known, grid)})
-        if json.dumps(params) in known or (params == {**json.loads(old), **_firsts(known, grid)}
-                                           and old in known):
-            fb_means[json.dumps(params)] = known.get(json.dumps(params), known.get(old))
+        if json.dumps(params) in known:
+            fb_means[json.dumps(params)] = known[json.dumps(params)]
             continue
         res = evaluate(lambda env: cls(EnvSpec.of(env), **params), task, kw, select,
                        by_index=by_index)
@@ -159,7 +156,8 @@ def run(task, out, select, check, progress=print, env_kwargs=None, check_bank=No
     chk = prior.get("check", {})
     if (chk.get("bank_seed") == check_bank and chk.get("seeds") == [check.start, check.stop - 1]
             and prior["open_loop"] == best
-            and {**{k: v[0] for k, v in grid.items()}, **prior["feedback"]["params"]} == fb_params):
+            and _filled({json.dumps(prior["feedback"]["params"]): 0}, grid)
+            == {json.dumps(fb_params): 0}):
         progress("  the same choices as the earlier run, checked on the same episodes: kept")
         record = json.loads((Path(out) / "references.json").read_text())
         record["selection"].update(open_loop_means=means, feedback_means=fb_means)

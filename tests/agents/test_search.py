@@ -128,3 +128,38 @@ def test_noisy_feedback_is_reproducible_from_its_seed():
     for x, y in zip(first, again):
         np.testing.assert_array_equal(x, y)
     assert np.array_equal(first[0], first[1]) and not np.array_equal(first[1], first[2])
+
+
+def test_the_task_test_reuses_what_it_measured(tmp_path, monkeypatch):
+    from agents import search, suite
+    from agents.rollouts import parse_seeds
+
+    monkeypatch.setitem(suite.SEARCH, TASK, dict(knots=2, popsize=2, generations=1))
+    full = search.global_order_basis
+    monkeypatch.setitem(suite.BASES, TASK, lambda spec, h: {
+        k: v for k, v in full(spec, h).items() if k.startswith("uniform")})
+    cls = suite.FEEDBACK_GRIDS[TASK][0]
+    monkeypatch.setitem(suite.FEEDBACK_GRIDS, TASK, (cls, {"radius": (2.0, 3.0)}))
+    kw = dict(SMALL, max_episode_steps=2)
+    quiet = dict(progress=lambda *a: None, env_kwargs=kw)
+    first = suite.run(TASK, tmp_path, parse_seeds("0-1"), parse_seeds("0-1"), **quiet)
+    # mark the stored means: a candidate run again would replace its mark
+    ref = json.loads((tmp_path / "references.json").read_text())
+    for means in (ref["selection"]["open_loop_means"], ref["selection"]["feedback_means"]):
+        for name in means:
+            means[name] = -5.0
+    (tmp_path / "references.json").write_text(json.dumps(ref))
+    # the grid grows a parameter and the basis gains schedules: only the new ones run
+    monkeypatch.setitem(suite.BASES, TASK, full)
+    monkeypatch.setitem(suite.FEEDBACK_GRIDS, TASK, (cls, {"radius": (2.0, 3.0),
+                                                           "noise": (0.0, 1.0)}))
+    again = suite.run(TASK, tmp_path, parse_seeds("0-1"), parse_seeds("0-1"), check_bank=4,
+                      reuse=True, **quiet)
+    ol, fb = again["selection"]["open_loop_means"], again["selection"]["feedback_means"]
+    assert all(ol[name] == -5.0 for name in first["selection"]["open_loop_means"])
+    assert all(fb[key[:-1] + ', "noise": 0.0}'] == -5.0
+               for key in first["selection"]["feedback_means"])
+    assert any(v != -5.0 for v in ol.values()) and any(v != -5.0 for v in fb.values())
+    assert again["check"]["bank_seed"] == 4
+    assert again["earlier_checks"][0]["check"]["bank_seed"] == 3
+    assert (tmp_path / "task_test_bank3.csv").exists() and (tmp_path / "task_test.csv").exists()

@@ -88,7 +88,7 @@ class GlobalOrderEnv(VertexEnv):
             engine.phi = np.zeros(engine.num)
             engine.plus = np.zeros(engine.num, np.int64)
         for i in index:
-            phi = global_orders(engine.sims[i])[1]
+            phi = global_orders(engine.sims[i], engine.geoms[i])[1]  # measured this step
             phi = 0.0 if not np.isfinite(phi) else phi
             if stepped:  # the compiled pass left S and its gain in terms 0 and 1
                 engine.terms[i, 0] = engine.cfg_f[i, M.CF_W0] * (phi - engine.phi[i]) + 0.0

@@ -56,10 +56,11 @@ def nematic_order(sim, directors=None) -> float:
     return total / n if n else float("nan")
 
 
-def global_orders(sim) -> tuple:
+def global_orders(sim, geom=None) -> tuple:
     """The global orders of the cell directors: (S_kappa = |<kappa e^{2i psi}>| over all cells,
-    |<e^{2i psi}>| over the cells with a director; NaN if none has one)."""
-    g = sim.geometry()
+    |<e^{2i psi}>| over the cells with a director; NaN if none has one). ``geom``: the
+    geometry of the current state when the caller has it (the envs' measurement pass)."""
+    g = sim.geometry() if geom is None else geom
     nem = np.asarray(g.director, float)  # (cos 2psi, sin 2psi), (0, 0) without a director
     kappa = np.asarray(g.elongation, float)
     weighted = np.mean(kappa[:, None] * nem, axis=0)
